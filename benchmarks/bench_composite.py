@@ -38,14 +38,19 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--worker":
 
 import cv2  # noqa: E402
 
+try:  # this tree's layout
+    from generator.compositing.bank import AugmentationBank
+    from generator.compositing.compositor import CompositeConfig, chroma_export, composite
+    from generator.dataset.layers import validate_layers
+except ImportError:  # a revision of `--against` from before generator/dataset (issue 11)
+    from generator.compositor import (
+        AugmentationBank,
+        CompositeConfig,
+        chroma_export,
+        composite,
+        validate_layers,
+    )
 from generator.compositing.synthetic import hand_object_layers, write_bank  # noqa: E402
-from generator.compositor import (  # noqa: E402
-    AugmentationBank,
-    CompositeConfig,
-    chroma_export,
-    composite,
-    validate_layers,
-)
 
 TARGETS = {(320, 240): 200.0, (640, 480): 50.0}
 

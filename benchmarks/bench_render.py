@@ -3,7 +3,7 @@
     python benchmarks/bench_render.py            # full figures (about 20 min on 2 busy cores)
     python benchmarks/bench_render.py --quick    # reduced (320x240, fewer frames; a few minutes)
 
-Scene: the demo scene (`generator.render_cli.demo_spec`): WebXR hand with the subsurface skin,
+Scene: the demo scene (`generator.render.cli.demo_spec`): WebXR hand with the subsurface skin,
 the procedural forearm, a textured can, the studio HDRI and one area light, 13 layers written per
 (frame, camera) as a multilayer EXR plus the raw preview PNG.
 
@@ -36,10 +36,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from generator.render_cli import demo_spec, run_job  # noqa: E402
-from generator.scene_spec import save_spec, spec_from_dict, spec_to_dict  # noqa: E402
-
-ENV = dict(os.environ)
+from generator.render.demo import demo_spec  # noqa: E402
+from generator.render.launcher import run_render_job  # noqa: E402
+from generator.scene.spec import save_spec, spec_from_dict, spec_to_dict  # noqa: E402
 
 
 def figure(name: str, value: float, unit: str) -> None:
@@ -51,18 +50,15 @@ def job(spec, folder: Path, extra=()) -> dict:
     path = save_spec(spec, folder / f"spec_{time.monotonic_ns()}.json")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = run_job(path, list(extra), env=ENV)
+    output = run_render_job(path, list(extra))
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if proc.returncode != 0:
-        raise RuntimeError(f"render job failed: {proc.stderr[-2000:]}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     renders = [
-        (float(a), float(b))
-        for a, b in re.findall(r"^TIMING frame \S+ \S+ ([\d.]+) ([\d.]+)$", proc.stdout, re.M)
+        (float(a), float(b)) for a, b in re.findall(r"^TIMING frame \S+ \S+ ([\d.]+) ([\d.]+)$", output, re.M)
     ]
-    rss = [int(m) for m in re.findall(r"^RSS \d+ (\d+)$", proc.stdout, re.M)]
-    build = tuple(map(float, re.search(r"^TIMING build ([\d.]+) ([\d.]+)$", proc.stdout, re.M).groups()))
+    rss = [int(m) for m in re.findall(r"^RSS \d+ (\d+)$", output, re.M)]
+    build = tuple(map(float, re.search(r"^TIMING build ([\d.]+) ([\d.]+)$", output, re.M).groups()))
     return {"wall": wall, "cpu": cpu, "build": build, "renders": renders, "rss": rss}
 
 
@@ -166,7 +162,7 @@ def main(argv=None) -> int:
     p.add_argument("--only", default="", help="comma list of parts: presets,memory,naive")
     args = p.parse_args(argv)
     parts = set(filter(None, args.only.split(","))) or {"presets", "memory", "naive"}
-    ENV.setdefault("OMP_NUM_THREADS", "1")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")  # the render jobs inherit it
     with tempfile.TemporaryDirectory(prefix="bench_render_") as tmp:
         folder = Path(tmp)
         if "presets" in parts:

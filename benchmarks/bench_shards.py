@@ -1,6 +1,6 @@
 """Speed and size of the shard format on one core: encode, write, read back, validate.
 
-Samples are the synthetic ones of `generator.build.synthetic` (real annotations, drawn images)
+Samples are the synthetic ones of `tests.fixtures.synthetic_dataset` (real annotations, drawn images)
 with Gaussian noise added to colour (sigma 4 levels) and depth (sigma 2 mm on valid pixels), so
 the PNGs compress roughly like sensor-simulated composites rather than like flat drawings; real
 textured composites may compress differently. Prints `FIGURE name value unit` lines for make bench.
@@ -14,17 +14,20 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[var] = "1"  # one core, before numpy/cv2 load
 
 import argparse  # noqa: E402
+import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the test fixture's samples
+
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from generator.build import sample_codec as codec  # noqa: E402
-from generator.build import shards as sh  # noqa: E402
-from generator.build.synthetic import draw_images, sample_annotation  # noqa: E402
-from generator.build.validate_cli import validate  # noqa: E402
+from generator.dataset import codec  # noqa: E402
+from generator.dataset import shards as sh  # noqa: E402
+from generator.pipeline.validate import validate  # noqa: E402
+from tests.fixtures.synthetic_dataset import draw_images, sample_annotation  # noqa: E402
 
 cv2.setNumThreads(1)
 

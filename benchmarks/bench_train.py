@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
             figure(f"{task}_train_samples_per_s_b{bs}", rates[task, "train"], "samples/s")
             figure(f"{task}_loader_samples_per_s_per_worker", rates[task, "loader"], "samples/s")
             figure(f"{task}_loader_over_train", rates[task, "loader"] / rates[task, "train"], "x")
-        # render once, composite many: raw layers through generator.compositor in the loader
+        # render once, composite many: raw layers through generator.compositing.compositor in the loader
         raw = write_stick_dataset(Path(tmp) / "raw", samples=8, shard_size=8, raw=True)
         cfg = from_dict(HALNetConfig, {"data": {"train": [str(raw)], "composite": True}})
         rates["composite"] = loader_rate(FrameDataset(cfg.data.train, "halnet", cfg, train=True), 8)

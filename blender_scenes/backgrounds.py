@@ -181,7 +181,7 @@ def render(job: dict) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parse_args(sys.argv if argv is None else argv)
+    args = parse_args(sys.argv[1:] if argv is None else argv)
     with open(args.job) as f:
         job = json.load(f)
     for key in ("width", "height", "intrinsics", "samples", "scenes"):

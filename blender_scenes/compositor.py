@@ -4,8 +4,8 @@ Cycles denoises only the combined image; the diffuse and glossy light layers (di
 are summed and denoised here with Blender's Denoise node (OpenImageDenoise, normal guide), so a
 compositor that swaps albedo afterwards still gets clean light. Outputs:
 
-- a multilayer EXR with the layers of `generator.scene_spec.LAYER_NAMES` (under Blender names,
-  `EXR_LAYERS` below) that `generator.layers.read_layers` turns into numpy arrays;
+- a multilayer EXR with the layers of `generator.dataset.layers` (under Blender names,
+  `EXR_LAYERS` below) that `generator.render.exr.read_layers` turns into numpy arrays;
 - the SynthHands-style raw preview: the render over RGB (14, 255, 14), 8-bit sRGB PNG.
 """
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 import bpy
 
 from blender_scenes.materials import NORMAL_AOV
-
-GREEN_SRGB8 = (14, 255, 14)
+from generator.dataset.colorspace import decode_srgb
+from generator.dataset.layers import CHROMA_RGB
 
 EXR_LAYERS: dict[str, str] = {
     "combined": "<combined>",
@@ -35,11 +35,6 @@ EXR_LAYERS: dict[str, str] = {
 
 FLOAT_LAYERS = ("depth", "normal", "uv", "index", "alpha")
 """Layers written as float32 even when the colour layers are half."""
-
-
-def srgb_to_linear(c8: int) -> float:
-    c = c8 / 255.0
-    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
 
 
 def enable_passes(view_layer):
@@ -141,7 +136,7 @@ class Outputs:
             nt.links.new(sock, self.exr_node.inputs[key])
         self.png_node = None
         if raw_preview:
-            green = (*[srgb_to_linear(c) for c in GREEN_SRGB8], 1.0)
+            green = (*[float(decode_srgb(c / 255.0)) for c in CHROMA_RGB], 1.0)
             over = nt.nodes.new("CompositorNodeAlphaOver")
             over.inputs["Background"].default_value = green
             nt.links.new(built["<combined>"], over.inputs["Foreground"])

@@ -7,7 +7,7 @@ Arguments are read after `--` when present (Blender's own arguments come before 
 built once; per (frame, camera) only matrices change and Cycles renders with persistent data.
 Per (frame, camera) it writes, in the spec's output folder,
 
-    {out}/{camera}/{frame:06d}.exr        multilayer EXR (generator.layers.read_layers)
+    {out}/{camera}/{frame:06d}.exr        multilayer EXR (generator.render.exr.read_layers)
     {out}/{camera}/{frame:06d}_raw.png    the render over SynthHands green (14, 255, 14)
 
 first into `{out}/{camera}/.partial/`, renamed into place only when both files are complete. A
@@ -34,7 +34,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     if "--" in argv:
         argv = argv[argv.index("--") + 1 :]
     p = argparse.ArgumentParser(prog="render_job", description="Render a scene spec with Cycles.")
-    p.add_argument("spec", help="scene spec JSON (generator.scene_spec)")
+    p.add_argument("spec", help="scene spec JSON (generator.scene.spec)")
     p.add_argument("--frames", type=int, default=0, help="render only the first N frames (0 = all)")
     p.add_argument("--cameras", default="", help="comma-separated camera names (default: all)")
     p.add_argument(
@@ -69,6 +69,7 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
     import bpy
 
     from blender_scenes.scene import BuiltScene
+    from generator.dataset.seeds import render_seed
 
     t0, c0 = time.perf_counter(), time.process_time()
     built = BuiltScene(spec)
@@ -91,7 +92,7 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
             stem = frame_stem(frame)
             built.scene.camera = built.cameras[name]
             built.scene.frame_current = frame
-            built.scene.cycles.seed = (spec.seed * 1_000_003 + frame * 31 + ci) % (2**31)
+            built.scene.cycles.seed = render_seed(spec.seed, frame, ci)
             built.outputs.point_to(str(partial), stem)
             bpy.ops.render.render(write_still=False)
             produced = [(partial / f"{stem}.exr", out / name / f"{stem}.exr")]
@@ -118,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(list(sys.argv[1:] if argv is None else argv))
     spec = None
     try:
-        from generator.scene_spec import load_spec
+        from generator.scene.spec import load_spec
 
         spec = load_spec(args.spec)
         check_inputs(spec)

@@ -1,4 +1,4 @@
-"""Turn a `generator.scene_spec.SceneSpec` into a Blender scene, once; `pose_frame` updates it.
+"""Turn a `generator.scene.spec.SceneSpec` into a Blender scene, once; `pose_frame` updates it.
 
 The scene holds the posed hand (WebXR GLB rig), the procedural forearm, the object, the five
 cameras, the world (HDRI) and extra lights. Per frame only matrices change (bone poses, object,
@@ -17,7 +17,8 @@ from blender_scenes import materials
 from blender_scenes.compositor import Outputs, enable_passes
 from blender_scenes.convention import blender_camera_matrix, blender_lens
 from blender_scenes.hand_rig import HandRig, build_forearm
-from generator.scene_spec import PASS_INDEX, PRESETS, SceneSpec, hand_frames, object_world_poses
+from generator.dataset.layers import PASS_INDEX
+from generator.scene.spec import PRESETS, SceneSpec, hand_frames, object_world_poses
 
 GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")
 
@@ -73,8 +74,7 @@ def configure_render(scene, spec: SceneSpec) -> str:
     c.diffuse_bounces = min(4, preset["max_bounces"])
     c.glossy_bounces = min(4, preset["max_bounces"])
     c.transparent_max_bounces = 8
-    c.use_animated_seed = False
-    c.seed = spec.seed % (2**31)
+    c.use_animated_seed = False  # the render job sets the seed of every render (seeds.render_seed)
     return configure_device(scene, r.device)
 
 

@@ -21,6 +21,16 @@ def pytest_collection_modifyitems(config, items):
                 item.fixturenames.append("blender_assets")
 
 
+def _built(kinds):
+    from generator.assets import AssetStore
+
+    store = AssetStore()
+    missing = store.missing([i for kind in kinds for i in store.ids(kind)])
+    if missing:
+        store.build(missing)
+    return store
+
+
 @pytest.fixture(scope="session")
 def blender_assets():
     """The assets that renders need (hand GLBs, skins, HDRIs), built once into the asset cache.
@@ -28,11 +38,10 @@ def blender_assets():
     A fresh machine has an empty cache; building here (about a minute: the hand comes from the
     npm registry, skins are procedural) means no blender test skips for want of an asset.
     """
-    from generator.assets import AssetStore
+    return _built(("hand", "skin", "hdri", "motion"))
 
-    store = AssetStore()
-    ids = [i for kind in ("hand", "skin", "hdri", "motion") for i in store.ids(kind)]
-    missing = store.missing(ids)
-    if missing:
-        store.build(missing)
-    return store
+
+@pytest.fixture(scope="session")
+def motion_assets():
+    """The three iwer hand poses (npm registry, seconds), so the quick tier never skips for them."""
+    return _built(("motion",))

@@ -14,45 +14,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from generator.config import ConfigError, load_config, merge, parse_override
 from training.config import CONFIGS
 
 
-def load_train_config(task: str, path: str, overrides: list[str] | None = None):
-    extra: dict = {}
-    for text in overrides or []:
-        extra = merge(extra, parse_override(text))
-    return load_config(path, CONFIGS[task], extra)
-
-
 def _train(task: str, argv: list[str]) -> int:
-    p = argparse.ArgumentParser(prog=f"synthhands train {task}", description=f"Train {task.upper()}.")
-    p.add_argument("config", help="YAML config (see configs/train/)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
-    p.add_argument("--resume", action="store_true", help="continue from log.out_dir/last.pt if present")
-    a = p.parse_args(argv)
-    try:
-        cfg = load_train_config(task, a.config, a.set)
-    except ConfigError as err:
-        print(f"synthhands train: {err}", file=sys.stderr)
-        return 2
-    if not cfg.data.train:
-        print(f"synthhands train: {a.config}: data.train: give at least one data set folder", file=sys.stderr)
-        return 2
     if task == "halnet":
-        from training.train_halnet import make_trainer
+        from training.train_halnet import main
     else:
-        from training.train_jornet import make_trainer
-    from training.data.records import DataError
-
-    try:
-        trainer = make_trainer(cfg, resume=a.resume)
-        path = trainer.fit()
-    except (DataError, FileNotFoundError, ValueError, RuntimeError) as err:
-        print(f"synthhands train: {err}", file=sys.stderr)
-        return 1
-    print(f"wrote {path} (log: {trainer.logger.path})")
-    return 0
+        from training.train_jornet import main
+    return main(argv)
 
 
 def _export(argv: list[str]) -> int:

@@ -51,7 +51,7 @@ class DataConfig:
     """JORNet: no crop, regress global 3D from the full frame (the paper's single-CNN ablation)."""
     composite: bool = False
     """Read the raw render layers (raw/ shards) and composite them on the fly with
-    generator.compositor, new draws every epoch (render once, augment many); false: the build's
+    generator.compositing.compositor, new draws every epoch (render once, augment many); false: the build's
     composited shards."""
     textures: str | None = None
     """On-the-fly compositing: folder of object textures (*.png, *.jpg) for the compositor's bank."""

@@ -1,8 +1,11 @@
 """Network inputs and the hand crop, as the paper's published demo computes them.
 
 Frame input (HALNet): depth in metres with values beyond 1 m or invalid (0) set to 1.0, colour in
-[0, 1], channels depth first; source frames (640x480) are resized to the network frame (320x240):
-depth by nearest neighbour (never mixes valid and invalid samples), colour by area averaging.
+[0, 1], channels depth first; source frames (640x480) are resized to the network frame (320x240)
+in the toolkit's one pixel convention (`generator.dataset.calibration`: pixel centres at integers,
+c' = (c + 0.5) s - 0.5): colour by area averaging, depth by the mean of the valid samples of each
+block (an integer factor; invalid samples never count; a block with none stays invalid), so both
+stay registered to the scaled intrinsics and to the labels projected with them.
 
 The crop (JORNet input), at the network frame resolution:
   1. root pixel (u, v) = argmax of the root heatmap upsampled bicubically to the frame size
@@ -14,8 +17,8 @@ The crop (JORNet input), at the network frame resolution:
   5. resized to 128x128, nearest for depth, bilinear for colour;
   6. depth minus z on valid pixels (< 1.0); invalid and padded pixels stay 1.0.
 
-Pixel convention: integer coordinates are pixel centres. Intrinsics are dicts with
-fx, fy, cx, cy, width, height (the shard json's `intrinsics`).
+Pixel convention: integer coordinates are pixel centres. Projection and intrinsics are
+`generator.dataset.calibration`'s.
 """
 
 from __future__ import annotations
@@ -47,43 +50,30 @@ def preprocess_color(color: np.ndarray) -> np.ndarray:
 
 
 def resize_frame(depth_mm: np.ndarray, color: np.ndarray | None, width: int, height: int):
-    """Source frame -> network frame: depth (nearest, mm kept), colour (area). Returns (depth, color)."""
+    """Source frame -> network frame (module docstring): (depth (h, w) uint16 mm, colour or None)."""
     if depth_mm.shape[:2] != (height, width):
-        depth_mm = cv2.resize(depth_mm, (width, height), interpolation=cv2.INTER_NEAREST)
+        depth_mm = resize_depth(depth_mm, width, height)
     if color is not None and color.shape[:2] != (height, width):
         color = cv2.resize(color, (width, height), interpolation=cv2.INTER_AREA)
     return depth_mm, color
 
 
-def scale_intrinsics(intr: dict, width: int, height: int) -> dict:
-    """Intrinsics of an image resized to width x height: every value scaled linearly, as the demo
-    ("depth intrinsics halved for 320x240") and the render job do. It matches nearest-neighbour
-    subsampling exactly (pixel 2u of the source becomes pixel u)."""
-    sx, sy = width / intr["width"], height / intr["height"]
-    return {
-        "fx": intr["fx"] * sx,
-        "fy": intr["fy"] * sy,
-        "cx": intr["cx"] * sx,
-        "cy": intr["cy"] * sy,
-        "width": width,
-        "height": height,
-    }
+def resize_depth(depth_mm: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(H, W) depth (0 invalid) -> (height, width), same dtype.
 
-
-def project(points: np.ndarray, intr: dict) -> np.ndarray:
-    """(..., 3) metres, camera frame -> (..., 2) pixels."""
-    p = np.asarray(points, dtype=np.float64)
-    z = p[..., 2]
-    return np.stack([intr["fx"] * p[..., 0] / z + intr["cx"], intr["fy"] * p[..., 1] / z + intr["cy"]], -1)
-
-
-def backproject(uv: np.ndarray, z: np.ndarray, intr: dict) -> np.ndarray:
-    """(..., 2) pixels and (...) metres -> (..., 3) camera-frame points."""
-    uv = np.asarray(uv, dtype=np.float64)
-    z = np.asarray(z, dtype=np.float64)
-    x = (uv[..., 0] - intr["cx"]) / intr["fx"] * z
-    y = (uv[..., 1] - intr["cy"]) / intr["fy"] * z
-    return np.stack([x, y, z], -1)
+    Integer factors (640x480 -> 320x240): each output pixel is the mean of the valid samples of
+    its block, the block's centre being the output pixel's centre (exact in the pixel-centre
+    convention; a nearest-neighbour pick would sit a quarter output pixel off). Other sizes: the
+    sample whose centre is nearest (`cv2.INTER_NEAREST_EXACT`), which never mixes depths.
+    """
+    h, w = depth_mm.shape
+    ky, kx = h // height, w // width
+    if ky < 1 or kx < 1 or ky * height != h or kx * width != w:
+        return cv2.resize(depth_mm, (width, height), interpolation=cv2.INTER_NEAREST_EXACT)
+    blocks = depth_mm.reshape(height, ky, width, kx).astype(np.float64)
+    count = (blocks > 0).sum(axis=(1, 3))
+    mean = blocks.sum(axis=(1, 3)) / np.maximum(count, 1)
+    return np.where(count > 0, np.rint(mean), 0).astype(depth_mm.dtype)
 
 
 def heatmap_peaks(heatmaps: torch.Tensor, height: int, width: int) -> torch.Tensor:

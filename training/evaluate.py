@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from generator.dataset.calibration import Intrinsics, backproject
 from handmodel import FINGERTIPS, ROOT
 from training import crop as C
 from training.data.datasets import FrameDataset
@@ -131,8 +132,9 @@ def jornet_hl_errors(jornet, jcfg, halnet, hcfg, loader, device) -> dict[str, np
             color = x[b, 1:4].permute(1, 2, 0).numpy() if rgbd else None
             inputs.append(C.stack_channels(*C.crop_inputs(depth, color, crop)))
             crops.append(crop)
-            fx, fy, cx, cy = batch["intrinsics"][b].numpy()
-            root_3d.append(C.backproject(np.array([u, v]), z, {"fx": fx, "fy": fy, "cx": cx, "cy": cy}))
+            fx, fy, cx, cy = (float(p) for p in batch["intrinsics"][b].numpy())
+            intr = Intrinsics(fx, fy, cx, cy, x.shape[-1], x.shape[-2])
+            root_3d.append(backproject(np.array([u, v]), z, intr))
         out = jornet(torch.from_numpy(np.stack(inputs)).to(device))
         e3, e2 = _errors(
             out,

@@ -17,6 +17,7 @@ from handmodel import ROOT
 from training.crop import root_from_heatmap
 from training.data.datasets import FrameDataset
 from training.engine import Phase, Trainer, to_device
+from training.entry import train_main
 from training.losses import heatmap_losses, weighted_total
 from training.models import build_model
 
@@ -65,9 +66,7 @@ def train_one_epoch(trainer: Trainer) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from training.cli import main as cli_main
-
-    return cli_main([TASK, *(sys.argv[1:] if argv is None else argv)])
+    return train_main(TASK, make_trainer, list(sys.argv[1:] if argv is None else argv))
 
 
 if __name__ == "__main__":

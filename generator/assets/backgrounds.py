@@ -20,8 +20,6 @@ import colorsys
 import hashlib
 import json
 import os
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
@@ -29,10 +27,12 @@ import numpy as np
 
 from generator.assets.fetch import AssetError
 from generator.assets.images import write_png
-from generator.cameras import look_at
+from generator.dataset.calibration import NATIVE_HEIGHT, NATIVE_WIDTH, SR300_DEPTH
+from generator.dataset.colorspace import decode_srgb, encode_srgb8
+from generator.render.launcher import BlenderJobError, run_blender_job
+from generator.scene.cameras import look_at
 
-WIDTH, HEIGHT = 640, 480
-SR300_DEPTH = {"fx": 475.62, "fy": 475.62, "cx": 311.125, "cy": 245.965, "width": WIDTH, "height": HEIGHT}
+WIDTH, HEIGHT = NATIVE_WIDTH, NATIVE_HEIGHT
 HDRI_IDS = ("city", "courtyard", "forest", "interior", "night", "studio", "sunrise", "sunset")
 MAX_MM = 65535
 
@@ -40,15 +40,10 @@ MAX_MM = 65535
 # ---- layouts -----------------------------------------------------------------------------------
 
 
-def _srgb_to_linear(c):
-    c = np.asarray(c, np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
 def _colour(rng, sat=(0.1, 0.7), val=(0.2, 0.9), hue=None):
     h = rng.uniform() if hue is None else hue
     rgb = colorsys.hsv_to_rgb(h % 1.0, rng.uniform(*sat), rng.uniform(*val))
-    return [round(float(x), 5) for x in _srgb_to_linear(rgb)]
+    return [round(float(x), 5) for x in decode_srgb(rgb)]
 
 
 def _mat(rng, **kw):
@@ -331,42 +326,25 @@ def render_layouts(
     threads: int = 0,
     timeout: float | None = None,
 ) -> None:
-    """Render layouts with one Blender subprocess (`python -m blender_scenes.backgrounds`)."""
-    scale = width / WIDTH
-    intr = [
-        SR300_DEPTH["fx"] * scale,
-        SR300_DEPTH["fy"] * scale,
-        SR300_DEPTH["cx"] * scale,
-        SR300_DEPTH["cy"] * scale,
-    ]
-    scenes = [
-        dict(lay, out=str(out), hdri=str(hdri_paths[lay["hdri"]])) for lay, out in zip(layouts, exr_paths)
-    ]
+    """Render layouts with one Blender job (`blender_scenes.backgrounds`) at the SR300 depth camera
+    scaled to `width` x `height`."""
     job = {
         "width": width,
         "height": height,
-        "intrinsics": intr,
+        "intrinsics": list(SR300_DEPTH.scaled(width, height).params),
         "samples": samples,
         "threads": threads,
-        "scenes": scenes,
+        "scenes": [
+            dict(lay, out=str(out), hdri=str(hdri_paths[lay["hdri"]])) for lay, out in zip(layouts, exr_paths)
+        ],
     }
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
         json.dump(job, f)
         job_path = f.name
     try:
-        root = Path(__file__).resolve().parents[2]
-        env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-        proc = subprocess.run(
-            [sys.executable, "-m", "blender_scenes.backgrounds", "--", job_path],
-            cwd=root,
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=timeout,
-        )
-        if proc.returncode != 0:
-            tail = (proc.stdout + proc.stderr)[-3000:]
-            raise AssetError(f"background render failed (exit {proc.returncode}):\n{tail}")
+        run_blender_job("backgrounds", [job_path], what="background render", timeout=timeout)
+    except BlenderJobError as err:
+        raise AssetError(str(err)) from None
     finally:
         os.unlink(job_path)
 
@@ -404,13 +382,6 @@ def auto_expose(rgb: np.ndarray, target: float) -> np.ndarray:
     return rgb * gain
 
 
-def linear_to_srgb8(rgb: np.ndarray) -> np.ndarray:
-    """Blender's 'Standard' view transform: clip to [0, 1], sRGB OETF, round to 8 bit."""
-    c = np.clip(np.nan_to_num(rgb, nan=0.0), 0.0, 1.0)
-    s = np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1 / 2.4) - 0.055)
-    return np.clip(np.round(s * 255.0), 0, 255).astype(np.uint8)
-
-
 def depth_to_mm(z: np.ndarray) -> np.ndarray:
     """z-depth metres -> uint16 millimetres; no hit (Cycles writes ~1e10), NaN or beyond 65.535 m -> 0."""
     z = np.asarray(z, np.float64)
@@ -433,7 +404,7 @@ def write_background(
 
 def build_bank(store, entries, batch: int = 8):
     """Render the missing procedural backgrounds of `entries`; yields (id, sha256) as each lands."""
-    from generator.assets.store import place_folder, tree_sha256
+    from generator.assets.fetch import place_folder, tree_sha256
 
     hdris = {}
     for name in HDRI_IDS:
@@ -461,8 +432,8 @@ def build_bank(store, entries, batch: int = 8):
                     "extrinsic": layout["extrinsic"],
                     "samples": samples,
                 }
-                colour = linear_to_srgb8(auto_expose(rgb, layout["target_luminance"]))
-                write_background(folder, colour, depth_to_mm(z), SR300_DEPTH, info)
+                colour = encode_srgb8(auto_expose(rgb, layout["target_luminance"]))
+                write_background(folder, colour, depth_to_mm(z), SR300_DEPTH.to_dict(), info)
                 dest = store.location(entry.id)
                 dest.parent.mkdir(parents=True, exist_ok=True)
                 yield entry.id, place_folder(folder, dest, tree_sha256(folder), replace=store._force)

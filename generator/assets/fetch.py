@@ -150,3 +150,33 @@ def remove_tree(path: Path) -> None:
         shutil.rmtree(path)
     elif path.exists():
         path.unlink()
+
+
+def tree_sha256(path: Path) -> str:
+    """sha256 of a file, or of a folder's sorted `relative/name sha256` lines."""
+    path = Path(path)
+    if path.is_file():
+        return sha256_file(path)
+    lines = [
+        f"{p.relative_to(path).as_posix()} {sha256_file(p)}\n" for p in sorted(path.rglob("*")) if p.is_file()
+    ]
+    return hashlib.sha256("".join(lines).encode()).hexdigest()
+
+
+def place_folder(folder: Path, dest: Path, sha: str, *, replace: bool = False) -> str:
+    """Rename a finished folder asset into place and return the hash of what is there.
+
+    If `dest` already exists (a concurrent build of the same cache finished first) it is kept,
+    unless `replace`, so the recorded hash always describes the files on disk.
+    """
+    if dest.exists() and not replace:
+        return tree_sha256(dest)
+    if dest.exists():
+        remove_tree(dest)
+    try:
+        os.replace(folder, dest)
+    except OSError:
+        if not dest.is_dir():
+            raise
+        return tree_sha256(dest)
+    return sha

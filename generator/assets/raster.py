@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from generator.cameras import look_at
+from generator.scene.cameras import look_at
 
 
 def rasterize(xy: np.ndarray, z: np.ndarray, attrs: np.ndarray, height: int, width: int):

@@ -8,7 +8,6 @@ leaves no file behind.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import tempfile
@@ -16,7 +15,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from generator.assets import fetch
-from generator.assets.fetch import AssetError, sha256_file
+from generator.assets.fetch import AssetError, place_folder, sha256_file, tree_sha256
 from generator.assets.manifest import KINDS, Entry, Manifest, load_manifest
 
 RECORD = ".hashes.json"
@@ -29,17 +28,6 @@ def default_cache_dir() -> Path:
         return Path(env).expanduser()
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "synthhands" / "assets"
-
-
-def tree_sha256(path: Path) -> str:
-    """sha256 of a file, or of a folder's sorted `relative/name sha256` lines."""
-    path = Path(path)
-    if path.is_file():
-        return sha256_file(path)
-    lines = [
-        f"{p.relative_to(path).as_posix()} {sha256_file(p)}\n" for p in sorted(path.rglob("*")) if p.is_file()
-    ]
-    return hashlib.sha256("".join(lines).encode()).hexdigest()
 
 
 class AssetStore:
@@ -294,25 +282,6 @@ class AssetStore:
 
     def size_bytes(self) -> int:
         return sum(p.stat().st_size for p in self.cache_dir.rglob("*") if p.is_file())
-
-
-def place_folder(folder: Path, dest: Path, sha: str, *, replace: bool = False) -> str:
-    """Rename a finished folder asset into place and return the hash of what is there.
-
-    If `dest` already exists (a concurrent build of the same cache finished first) it is kept,
-    unless `replace`, so the recorded hash always describes the files on disk.
-    """
-    if dest.exists() and not replace:
-        return tree_sha256(dest)
-    if dest.exists():
-        fetch.remove_tree(dest)
-    try:
-        os.replace(folder, dest)
-    except OSError:
-        if not dest.is_dir():
-            raise
-        return tree_sha256(dest)
-    return sha
 
 
 def _bpy_datafiles() -> Path:

@@ -1,2 +1,9 @@
-"""Helpers of the compositor: synthetic render layers and asset banks (tests, demos, benchmarks)
-and contact sheets. The compositor itself is `generator.compositor`."""
+"""Render once, composite many: render layers -> augmented SR300 samples.
+
+compositor.py   `composite(layers, seed=, bank=)`: textures, skin, background, sensor model
+bank.py         the augmentation bank (textures, skins, RGB-D backgrounds), cached
+labels.py       labels read off pixels (joint visibility)
+synthetic.py    numpy ray-cast render layers and banks (demos, tests, benchmarks without Blender)
+sheet.py        contact sheets of composites
+cli.py          `synthhands composite`
+"""

@@ -46,7 +46,8 @@ def contact_sheet(tiles: list[np.ndarray], cols: int = 2, gap: int = 4) -> np.nd
 def sensor_strip(layers: dict, seed: int = 0, near_mm: int = 200, far_mm: int = 1200) -> np.ndarray:
     """[ideal render depth | SR300 depth | colormap] of one set of layers (no background bank):
     the figure of docs/sensor.md. (H, 3W, 3) uint8 RGB."""
-    from generator.compositor import AugmentationBank, composite
+    from generator.compositing.bank import AugmentationBank
+    from generator.compositing.compositor import composite
 
     ideal = np.rint(np.clip(layers["depth"], 0, 65.535) * 1000).astype(np.uint16)
     s = composite(layers, seed=seed, bank=AugmentationBank())

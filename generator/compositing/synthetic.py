@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 import handmodel
-from generator.sensor.calibration import SR300_DEPTH, Intrinsics, pixel_rays
+from generator.dataset.calibration import SR300_DEPTH, Intrinsics, pixel_rays
 
 _LIGHT = np.array([-0.35, -0.55, -0.76])  # towards the light: up-left, on the camera's side
 _LIGHT /= np.linalg.norm(_LIGHT)

@@ -24,16 +24,9 @@ import cv2
 import numpy as np
 from scipy.special import ndtri
 
+from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig, pixel_rays
+from generator.dataset.colorspace import gain_table
 from generator.sensor._arrays import nonzero2d
-from generator.sensor.calibration import (
-    COLOR_FROM_DEPTH_R,
-    COLOR_FROM_DEPTH_T,
-    NATIVE_WIDTH,
-    SR300_COLOR,
-    SR300_DEPTH,
-    Intrinsics,
-    pixel_rays,
-)
 
 
 @dataclass
@@ -71,38 +64,7 @@ class ColorCameraConfig:
                 raise ValueError(f"{name}: upper bound {hi} below lower bound {lo}")
 
 
-# sRGB transfer: 8-bit -> linear by table; linear -> 8-bit through a 4096-entry table of the
-# linear range (a pow() per pixel would cost more than the rest of the colour pipeline).
 _K2 = np.ones((2, 2), np.uint8)
-_SRGB_DECODE = np.where(
-    (c := np.arange(256) / 255.0) <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4
-).astype(np.float32)
-_ENC_N = 4096
-_lin = np.arange(_ENC_N) / (_ENC_N - 1)
-_SRGB_ENCODE = np.rint(
-    255 * np.where(_lin <= 0.0031308, _lin * 12.92, 1.055 * _lin ** (1 / 2.4) - 0.055)
-).astype(np.uint8)
-
-
-def srgb_to_linear(img: np.ndarray) -> np.ndarray:
-    """uint8 sRGB -> float32 linear in [0, 1], same shape."""
-    return np.take(_SRGB_DECODE, img)
-
-
-# the encode table indexed by any uint16: cv2.multiply's saturating, rounding conversion to uint16
-# is then the whole clip-scale-round, in one pass
-_SRGB_ENCODE16 = np.full(65536, 255, np.uint8)
-_SRGB_ENCODE16[:_ENC_N] = _SRGB_ENCODE
-
-
-def linear_to_srgb(img: np.ndarray) -> np.ndarray:
-    """float32 linear (values clipped to [0, 1]) -> uint8 sRGB, same shape."""
-    a = np.ascontiguousarray(img)
-    if a.size == 0:
-        return np.zeros(a.shape, np.uint8)
-    flat = a.reshape(a.shape[0], -1) if a.ndim > 1 else a.reshape(1, -1)
-    idx = cv2.multiply(flat, float(_ENC_N - 1), dtype=cv2.CV_16U)  # rounds, saturates at 0
-    return np.take(_SRGB_ENCODE16, idx).reshape(img.shape)
 
 
 def sample_color_params(rng: np.random.Generator, config: ColorCameraConfig, width: int) -> dict:
@@ -123,15 +85,9 @@ def sample_color_params(rng: np.random.Generator, config: ColorCameraConfig, wid
 
 
 def camera_lut(params: dict) -> np.ndarray:
-    """(256, 1, 3) uint8 table: sRGB in -> sRGB out after exposure and white-balance gains.
-
-    Gains act on linear light; on an 8-bit sRGB image that is one table per channel, so the whole
-    exposure step is one cv2.LUT pass.
-    """
-    gain = (2.0 ** params["exposure_stops"]) * np.asarray(params["wb_gains"], np.float64)
-    lin = _SRGB_DECODE.astype(np.float64)[:, None] * gain[None, :]
-    idx = np.clip(np.rint(lin * (_ENC_N - 1)), 0, _ENC_N - 1).astype(np.int64)
-    return _SRGB_ENCODE[idx][:, None, :]
+    """(256, 1, 3) uint8 table: sRGB in -> sRGB out after exposure and white-balance gains (one
+    cv2.LUT pass on an 8-bit image)."""
+    return gain_table((2.0 ** params["exposure_stops"]) * np.asarray(params["wb_gains"], np.float64))
 
 
 def expose(srgb: np.ndarray, params: dict) -> np.ndarray:
@@ -160,41 +116,6 @@ def add_noise(img: np.ndarray, sigma: float, rng: np.random.Generator) -> np.nda
     return cv2.subtract(out, cv2.LUT(draws, np.maximum(-table, 0).astype(np.uint8)), dst=out)
 
 
-@dataclass(frozen=True)
-class Rig:
-    """Depth camera, colour camera and the colour-from-depth extrinsic at one image size."""
-
-    depth: Intrinsics
-    color: Intrinsics
-    R: tuple = tuple(map(tuple, COLOR_FROM_DEPTH_R))
-    t: tuple = tuple(COLOR_FROM_DEPTH_T)
-
-    @staticmethod
-    def sr300(width: int, height: int, depth: Intrinsics | None = None) -> Rig:
-        """The published SR300 rig at `width` x `height` (other depth intrinsics may be given)."""
-        d = depth if depth is not None else SR300_DEPTH
-        if (d.width, d.height) != (width, height):
-            d = d.scaled(width, height)
-        return Rig(depth=d, color=SR300_COLOR.scaled(width, height))
-
-    def transform(self, X, Y, Z, inverse: bool = False):
-        """Points in the depth frame -> colour frame (inverse: colour -> depth). Arrays in metres."""
-        R = np.asarray(self.R, np.float32)
-        t = np.asarray(self.t, np.float32)
-        identity = _identity(self)
-        if inverse:
-            X, Y, Z = X - t[0], Y - t[1], Z - t[2]
-            if identity:
-                return X, Y, Z
-            R = R.T
-            return (R[0, 0] * X + R[0, 1] * Y + R[0, 2] * Z, R[1, 0] * X + R[1, 1] * Y + R[1, 2] * Z,
-                    R[2, 0] * X + R[2, 1] * Y + R[2, 2] * Z)  # fmt: skip
-        if not identity:
-            X, Y, Z = (R[0, 0] * X + R[0, 1] * Y + R[0, 2] * Z, R[1, 0] * X + R[1, 1] * Y + R[1, 2] * Z,
-                       R[2, 0] * X + R[2, 1] * Y + R[2, 2] * Z)  # fmt: skip
-        return X + t[0], Y + t[1], Z + t[2]
-
-
 def _project(intr: Intrinsics, X, Y, Z) -> tuple[np.ndarray, np.ndarray]:
     inv = np.float32(1.0) / Z
     return (X * inv) * np.float32(intr.fx) + np.float32(intr.cx), (Y * inv) * np.float32(
@@ -212,7 +133,7 @@ def _map_between(
     For the rig's R = I case (the published one) u_dst = A + B / Z with Z = z + t_z and per-pixel
     A, B cached per (cameras, rig): five passes over the image.
     """
-    if not _identity(rig):
+    if not rig.rotation_is_identity:
         xn, yn = pixel_rays(src)
         X, Y, Z = rig.transform(xn * z, yn * z, z, inverse=inverse)
         mx, my = _project(dst, X, Y, Z)
@@ -284,11 +205,6 @@ def color_view_depth(depth_m: np.ndarray, rig: Rig, return_forward: bool = False
     # cell (r, c) gets the splats of (r-1..r, c-1..c): the 2x2 footprint of each splat
     zc = cv2.erode(zbuf, _K2, anchor=(1, 1), borderType=cv2.BORDER_CONSTANT, borderValue=np.inf)[g:-g, g:-g]
     return (zc, forward) if return_forward else zc
-
-
-@lru_cache(maxsize=64)
-def _identity(rig: Rig) -> bool:
-    return bool(np.allclose(np.asarray(rig.R), np.eye(3)))
 
 
 def _bbox(mask: np.ndarray) -> tuple[slice, slice] | None:

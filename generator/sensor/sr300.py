@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, pixel_rays
 from generator.sensor._arrays import nonzero2d
 from generator.sensor._random import fast_normal, fast_uniform
-from generator.sensor.calibration import NATIVE_WIDTH, Intrinsics, pixel_rays
 
 _K3 = np.ones((3, 3), np.uint8)
 _TOL_PX = 0.25  # projector-column slack: float rounding on smooth surfaces must not self-shadow

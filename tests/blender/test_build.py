@@ -1,6 +1,7 @@
 """End-to-end data set builds with the real Blender job at a tiny size: validate, kill -9 and
 resume, one shard alone, bad configs, a failing render job."""
 
+import hashlib
 import json
 import os
 import subprocess
@@ -10,8 +11,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from generator.build import shards
-from generator.build.sample_codec import decode_annotation
+from generator.dataset import shards
+from generator.dataset.codec import decode_annotation
 
 TINY = {
     "name": "tiny",
@@ -91,19 +92,36 @@ def test_tiny_build_validates(reference):
     assert len(list((data / "raw").glob("*.tar"))) == 2
 
 
-def test_kill_and_resume_gives_the_same_samples(reference, tmp_path):
+def shard_bytes(root: Path) -> dict[str, str]:
+    """sha256 of every tar of a data set (composited and raw), by path relative to the root."""
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted([*(root / "shards").glob("*.tar"), *(root / "raw").glob("*.tar")])
+    }
+
+
+def test_kill_and_resume_gives_the_same_bytes(reference, tmp_path):
     config, data = reference
     out = tmp_path / "data"
-    killed = build(config, out, fault="after-samples:5", check=False)
+    per_shard = 2 * 2 * 2  # frames x cameras x composites
+    # killed (SIGKILL, the whole process group) 4 samples into the second shard task
+    killed = build(config, out, fault=f"after-samples:{per_shard + 4}", check=False)
     assert killed.returncode != 0
-    # nothing half-written is visible: only finished shards (with sidecars) or none
-    for tar in (out / "shards").glob("*.tar"):
-        assert (out / "shards" / (tar.name + ".json")).exists()
-    assert shards.read_manifest(out)["complete"] if (out / "manifest.json").exists() else True
+    finished = shards.completed_shards(out / "shards")
+    assert len(finished) == 1  # the first shard task finished ...
+    partial = list((out / "shards").glob(".*.tar.partial"))
+    assert len(partial) == 1 and partial[0].stat().st_size > 0  # ... the second died half written
+    (done,) = finished
+    done_tar = out / "shards" / f"{done}.tar"
+    before = (done_tar.stat().st_ino, done_tar.stat().st_mtime_ns, shard_bytes(out))
     build(config, out)  # the same command again finishes the build
-    assert annotations(out) == annotations(data)
-    assert shards.read_manifest(out)["samples"] == shards.read_manifest(data)["samples"]
-    assert not list((out / "shards").glob(".*partial*"))
+    after = shard_bytes(out)
+    assert (done_tar.stat().st_ino, done_tar.stat().st_mtime_ns) == before[:2]  # not rewritten
+    assert after[f"shards/{done}.tar"] == before[2][f"shards/{done}.tar"]
+    assert after == shard_bytes(data)  # every shard byte, images included, as an uninterrupted build
+    manifest = shards.read_manifest(out)
+    assert manifest["complete"] is True and manifest["samples"] == shards.read_manifest(data)["samples"]
+    assert not list((out / "shards").glob(".*")) and not list((out / "raw").glob(".*"))
 
 
 def test_one_shard_alone_equals_the_full_builds(reference, tmp_path):
@@ -112,11 +130,8 @@ def test_one_shard_alone_equals_the_full_builds(reference, tmp_path):
     build(config, out, "--shard", "1/2")
     manifest = shards.read_manifest(out)
     assert manifest["complete"] is False and [s["name"] for s in manifest["shards"]] == ["shard-000001.tar"]
-    mine = shards.completed_shards(out / "shards")["shard-000001"]
-    full = shards.completed_shards(data / "shards")["shard-000001"]
-    assert mine["keys"] == full["keys"]
-    full_ann = annotations(data)
-    assert all(full_ann[k] == v for k, v in annotations(out).items())
+    full = shard_bytes(data)
+    assert shard_bytes(out) == {k: full[k] for k in ("shards/shard-000001.tar", "raw/shard-000001.tar")}
 
 
 def test_bad_config_is_named(tmp_path):
@@ -160,7 +175,7 @@ def test_failing_render_job_leaves_nothing_half_written(tmp_path):
 # builds with every HDRI path pointing at a missing file, so each render job fails
 _BROKEN_HDRI_BUILD = """
 import sys
-from generator.build import cli
+from generator.pipeline import build as cli
 real = cli.prepare_assets
 def broken(*a, **k):
     catalogue, paths = real(*a, **k)

@@ -1,16 +1,18 @@
 """Real tiny Cycles renders: z-depth, normals, albedo vs texture, recombination, raw preview, masks."""
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from generator import cameras as cams
-from generator.layers import LAYER_NAMES, read_layers, recombine
-from generator.render_cli import checker_texture, run_job
-from generator.scene_spec import (
+from generator.dataset.calibration import SR300_DEPTH
+from generator.dataset.layers import LAYER_NAMES
+from generator.render.demo import checker_texture
+from generator.render.exr import read_layers, recombine
+from generator.render.launcher import run_render_job
+from generator.scene import cameras as cams
+from generator.scene.spec import (
     CameraSpec,
     HandSpec,
     LightingSpec,
@@ -26,7 +28,7 @@ DIST = 0.8
 
 
 def hand_glb():
-    from generator.render_cli import hand_glb
+    from generator.render.demo import hand_glb
 
     return hand_glb("left")  # built by the session fixture in tests/conftest.py
 
@@ -52,7 +54,7 @@ def plane_spec(tmp_path: Path, *, denoise: bool, samples: int = 4, half_size: fl
     return SceneSpec(
         hand=HandSpec(mesh_path=hand_glb(), theta=[theta.tolist()], forearm=False),
         object=ObjectSpec(mesh_path=str(mesh), texture_path=str(tex), poses=[pose.tolist()], roughness=0.3),
-        cameras=[CameraSpec("front", list(cams.intrinsics_for(W, H)), [E.tolist()])],
+        cameras=[CameraSpec("front", list(SR300_DEPTH.scaled(W, H).params), [E.tolist()])],
         lighting=LightingSpec(strength=1.0),
         render=RenderSpec(resolution=[W, H], samples=samples, denoise=denoise),
         output=str(tmp_path / "out"),
@@ -62,8 +64,7 @@ def plane_spec(tmp_path: Path, *, denoise: bool, samples: int = 4, half_size: fl
 
 def render(spec: SceneSpec, tmp_path: Path) -> dict:
     path = save_spec(spec, tmp_path / "spec.json")
-    proc = run_job(path, env=dict(os.environ, OMP_NUM_THREADS="1"), timeout=300)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    run_render_job(path, env={"OMP_NUM_THREADS": "1"}, timeout=300)
     return read_layers(Path(spec.output) / spec.cameras[0].name / "000000.exr")
 
 

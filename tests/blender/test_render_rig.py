@@ -12,7 +12,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def hand_glb(side):
-    from generator.render_cli import hand_glb
+    from generator.render.demo import hand_glb
 
     return hand_glb(side)  # built by the session fixture in tests/conftest.py
 

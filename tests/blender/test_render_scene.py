@@ -1,18 +1,25 @@
 """The demo scene (posed hand gripping a can, five egocentric cameras) and failing jobs."""
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from generator import annotate
-from generator.layers import read_layers
-from generator.render_cli import demo_spec, run_job
-from generator.scene_spec import save_spec, spec_to_dict
+from generator.pipeline import annotate
+from generator.render.demo import demo_spec
+from generator.render.exr import read_layers
+from generator.render.launcher import BlenderJobError, run_render_job
+from generator.scene.spec import save_spec, spec_to_dict
 
-ENV = dict(os.environ, OMP_NUM_THREADS="1")
+ENV = {"OMP_NUM_THREADS": "1"}
+
+
+def failing_job(path) -> str:
+    """The message of the render job's failure (it must fail)."""
+    with pytest.raises(BlenderJobError) as info:
+        run_render_job(path, env=ENV, timeout=120)
+    return str(info.value)
 
 
 def make_demo(tmp_path, **kw):
@@ -24,8 +31,7 @@ def rendered(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("demo")
     spec = make_demo(tmp, frames=1, resolution=(160, 120))
     path = save_spec(spec, tmp / "spec.json")
-    proc = run_job(path, env=ENV, timeout=600)
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    run_render_job(path, env=ENV, timeout=600)
     return spec
 
 
@@ -47,11 +53,11 @@ def test_visible_joints_project_into_the_hand_mask(rendered):
     inside, total = 0, 0
     for cam in spec.cameras:
         layers = read_layers(Path(spec.output) / cam.name / "000000.exr")
-        rec = annotate.annotation(spec, 0, cam.name, layers)
-        px = np.rint(np.array(rec["joints_2d"])).astype(int)
+        rec = annotate.sample_annotation(spec, 0, cam.name, layers, key="demo/x/00000000", seed=0, sex="male")
+        px = np.rint(rec.joints_2d).astype(int)
         # tips (X3) sit at the ends of the fingers, on the silhouette: allow one pixel
         hand = np.pad(layers["mask_hand"], 1)
-        for j in np.flatnonzero(rec["visibility"]):
+        for j in np.flatnonzero(rec.visible):
             total += 1
             inside += bool(hand[px[j, 1] : px[j, 1] + 3, px[j, 0] : px[j, 0] + 3].any())
     assert total >= 20  # the grip hides many joints behind the can, but not most
@@ -62,9 +68,8 @@ def test_missing_texture_fails_naming_spec_and_field(tmp_path):
     spec = make_demo(tmp_path, frames=1, resolution=(32, 24))
     spec.object.texture_path = str(tmp_path / "no_such_texture.png")
     path = save_spec(spec, tmp_path / "bad.json")
-    proc = run_job(path, env=ENV, timeout=120)
-    assert proc.returncode != 0
-    assert str(path) in proc.stderr and "object.texture_path" in proc.stderr and "not found" in proc.stderr
+    err = failing_job(path)
+    assert str(path) in err and "object.texture_path" in err and "not found" in err
     assert not Path(spec.output).exists() or not any(Path(spec.output).rglob("*.*"))
 
 
@@ -74,9 +79,8 @@ def test_broken_hand_file_fails_and_leaves_no_frame(tmp_path):
     broken.write_bytes(b"glTF" + b"\x00" * 64)
     spec.hand.mesh_path = str(broken)
     path = save_spec(spec, tmp_path / "bad.json")
-    proc = run_job(path, env=ENV, timeout=120)
-    assert proc.returncode != 0
-    assert str(path) in proc.stderr and "broken.glb" in proc.stderr
+    err = failing_job(path)
+    assert str(path) in err and "broken.glb" in err
     assert not any(Path(spec.output).rglob("*.exr")) and not any(Path(spec.output).rglob("*.png"))
 
 
@@ -86,8 +90,8 @@ def test_invalid_spec_fails_before_blender(tmp_path):
     data["render"]["samples"] = -1
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(data))
-    proc = run_job(path, env=ENV, timeout=120)
-    assert proc.returncode != 0 and "render.samples" in proc.stderr and str(path) in proc.stderr
+    err = failing_job(path)
+    assert "render.samples" in err and str(path) in err
 
 
 def test_script_entry_reads_arguments_after_double_dash(tmp_path):
@@ -108,7 +112,7 @@ def test_script_entry_reads_arguments_after_double_dash(tmp_path):
 
 
 def test_cli_rejects_a_bad_spec_without_starting_blender(tmp_path, capsys):
-    from generator.render_cli import main
+    from generator.render.cli import main
 
     path = tmp_path / "bad.json"
     path.write_text('{"hand": {}, "cameras": [], "output": "x"}')

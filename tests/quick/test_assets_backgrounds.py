@@ -8,16 +8,15 @@ import yaml
 
 from generator.assets import AssetError, AssetStore, load_manifest
 from generator.assets.backgrounds import (
-    SR300_DEPTH,
     auto_expose,
     depth_to_mm,
     layout_sha256,
-    linear_to_srgb8,
     load_background,
     scene_layout,
 )
 from generator.assets.images import write_png
 from generator.assets.manifest import SCENE_FAMILIES
+from generator.dataset.colorspace import encode_srgb8
 
 
 def test_layouts_deterministic_and_distinct():
@@ -49,7 +48,7 @@ def test_depth_and_colour_conversion():
     assert depth_to_mm(z).tolist() == [[500, 1234, 0], [0, 0, 0]]
     assert depth_to_mm(z).dtype == np.uint16
     rgb = np.array([[[0.0, 0.0031308, 1.0], [0.5, 2.0, np.nan]]], np.float32)
-    out = linear_to_srgb8(rgb)
+    out = encode_srgb8(rgb)
     assert out.tolist() == [[[0, 10, 255], [188, 255, 0]]]
     grey = np.full((4, 4, 3), 0.01, np.float32)
     lum = auto_expose(grey, 0.2)[..., 1].mean()
@@ -121,17 +120,6 @@ def test_default_bank_sizes(tmp_path):
         AssetStore(tmp_path, m, backgrounds="huge")
     e = AssetStore(tmp_path, m).entry("background/desk-000")
     assert e.pin == "build" and e.sha256 is None
-
-
-def test_sr300_intrinsics():
-    assert SR300_DEPTH == {
-        "fx": 475.62,
-        "fy": 475.62,
-        "cx": 311.125,
-        "cy": 245.965,
-        "width": 640,
-        "height": 480,
-    }
 
 
 def test_bag_import_without_pyrealsense(tmp_path):

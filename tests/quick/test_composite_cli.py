@@ -5,9 +5,9 @@ import json
 import cv2
 import numpy as np
 
-from generator.composite_cli import main
+from generator.compositing.cli import main
+from generator.compositing.compositor import AugmentationBank, composite
 from generator.compositing.synthetic import hand_object_layers, write_bank
-from generator.compositor import AugmentationBank, composite
 
 
 def test_cli_writes_samples_sheet_and_chroma(tmp_path, capsys):

@@ -9,20 +9,13 @@ import cv2
 import numpy as np
 import pytest
 
+from generator.compositing.bank import AugmentationBank, Background
+from generator.compositing.compositor import CompositeConfig, chroma_export, composite
 from generator.compositing.synthetic import hand_object_layers, write_bank
-from generator.compositor import (
-    CHROMA_RGB,
-    AugmentationBank,
-    Background,
-    CompositeConfig,
-    LayerError,
-    chroma_export,
-    composite,
-    validate_layers,
-)
 from generator.config import ConfigError, from_dict
-from generator.sensor import SR300_DEPTH
-from generator.sensor.color import linear_to_srgb, srgb_to_linear
+from generator.dataset.calibration import SR300_DEPTH
+from generator.dataset.colorspace import linear_to_srgb, srgb_to_linear
+from generator.dataset.layers import CHROMA_RGB, LayerError, validate_layers
 
 W, H = 160, 120
 

@@ -76,12 +76,3 @@ def test_root_from_heatmap_and_gaussian_targets():
     assert np.abs(root - uv[0]).max() <= 1.0
     np.testing.assert_allclose(from_heatmap_coords(to_heatmap_coords(uv)), uv)
     assert gaussian_heatmaps(np.array([[np.nan, np.nan]]), 4, 4).sum() == 0
-
-
-def test_projection_and_intrinsics_scaling():
-    intr = {"fx": 475.62, "fy": 475.62, "cx": 311.125, "cy": 245.965, "width": 640, "height": 480}
-    half = C.scale_intrinsics(intr, 320, 240)
-    assert half["fx"] == pytest.approx(237.81) and half["cx"] == pytest.approx(155.5625)
-    p = np.array([[0.05, -0.02, 0.45]])
-    uv = C.project(p, half)
-    np.testing.assert_allclose(C.backproject(uv, p[:, 2], half), p)

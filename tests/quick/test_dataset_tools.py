@@ -8,12 +8,18 @@ import cv2
 import numpy as np
 import pytest
 
-from generator.build import export_cli, preview_cli, stats_cli, usd_cli, validate_cli
-from generator.build import sample_codec as codec
-from generator.build import shards as sh
-from generator.build.synthetic import draw_images, sample_annotation, write_synthetic_dataset
-from generator.readers.synthhands import SynthHandsReader
+from generator.dataset import codec
+from generator.dataset import shards as sh
+from generator.dataset.annotation import Annotation
+from generator.dataset.calibration import Intrinsics, project
+from generator.dataset.readers.synthhands import SynthHandsReader
+from generator.pipeline import export_synthhands as export_cli
+from generator.pipeline import export_usd as usd_cli
+from generator.pipeline import preview as preview_cli
+from generator.pipeline import stats as stats_cli
+from generator.pipeline import validate as validate_cli
 from synthhands import cli
+from tests.fixtures.synthetic_dataset import draw_images, sample_annotation, write_synthetic_dataset
 
 KEY = "scene0002/head_side/00000001"
 
@@ -113,7 +119,7 @@ def _rewrite_one(root, key, change):
         if raw["__key__"] == key:
             images, ann = codec.decode_sample(raw)
             change(images, ann)
-            raw = codec.encode_sample(key, images, ann)
+            raw = codec.encode_sample(key, images, Annotation.from_dict(ann))
         samples.append(raw)
     with sh.ShardWriter(tar.parent, tar.name[: -len(".tar")]) as w:
         for s in samples:
@@ -153,10 +159,7 @@ def test_validate_checks_kinematic_consistency(copy, capsys):
         j = np.asarray(ann["joints_3d"])
         j[8] *= 1.01
         ann["joints_3d"] = j
-        intr = ann["intrinsics"]
-        ann["joints_2d"] = np.stack(
-            [intr["fx"] * j[:, 0] / j[:, 2] + intr["cx"], intr["fy"] * j[:, 1] / j[:, 2] + intr["cy"]], -1
-        )
+        ann["joints_2d"] = project(j, Intrinsics.from_dict(ann["intrinsics"]))
 
     _rewrite_one(copy, KEY, move_tip)
     assert validate_cli.main([str(copy)]) == 1
@@ -196,8 +199,8 @@ def test_preview_draws_the_skeleton_where_the_joints_are():
     )
     images = draw_images(ann, rng)
     images["color_on_depth"][:] = 0
-    row = preview_cli.sample_row(images, codec.decode_annotation(codec.encode_annotation(ann)), width=160)
-    u, v = np.round(ann["joints_2d"][9]).astype(int)
+    row = preview_cli.sample_row(images, codec.decode_annotation(ann.to_json()), width=160)
+    u, v = np.round(ann.joints_2d[9]).astype(int)
     assert row[v - 1 : v + 2, u - 1 : u + 2].max() > 0  # middle MCP drawn at its pixel
     assert row[110:, :20].max() == 0  # far corner empty
 

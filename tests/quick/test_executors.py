@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from generator.build.executors import TaskFailed, run_tasks
+from generator.pipeline.executors import TaskFailed, run_tasks
 
 
 def flaky_square(task: int, folder: str, fail_times: int) -> int:

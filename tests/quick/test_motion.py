@@ -232,11 +232,8 @@ def test_iwer_parser_and_retarget_on_our_own_pose(tmp_path):
         iwer.parse_iwer_pose(p)
 
 
-def test_iwer_poses_retarget_with_small_error():
-    try:
-        paths = iwer.iwer_paths()
-    except iwer.IwerParseError as err:
-        pytest.skip(f"iwer assets not built: {err}")
+def test_iwer_poses_retarget_with_small_error(motion_assets):
+    paths = iwer.iwer_paths(motion_assets)
     for name, path in paths.items():
         rt = iwer.retarget_iwer(iwer.parse_iwer_pose(path))
         assert rt.error_mm < 3.0, name

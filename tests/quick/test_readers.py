@@ -4,8 +4,8 @@ import cv2
 import numpy as np
 import pytest
 
-from generator.readers import egodexter
-from generator.readers import synthhands as layout
+from generator.dataset.readers import egodexter
+from generator.dataset.readers import synthhands as layout
 
 
 def _png(img):

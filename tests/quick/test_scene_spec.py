@@ -5,9 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from generator import cameras as cams
 from generator.config import ConfigError
-from generator.scene_spec import (
+from generator.dataset.calibration import SR300_DEPTH
+from generator.scene import cameras as cams
+from generator.scene.spec import (
     CameraSpec,
     HandSpec,
     LightingSpec,
@@ -38,7 +39,8 @@ def make_spec(frames=3, with_object=True) -> SceneSpec:
         hand=HandSpec(mesh_path="/x/left.glb", theta=theta.tolist()),
         object=obj,
         cameras=[
-            CameraSpec(n, list(cams.intrinsics_for(320, 240)), rig[n].tolist()) for n in cams.CAMERA_NAMES
+            CameraSpec(n, list(SR300_DEPTH.scaled(320, 240).params), rig[n].tolist())
+            for n in cams.CAMERA_NAMES
         ],
         lighting=LightingSpec(hdri_path="/x/studio.exr", rotation=0.5, lights=[LightSpec(power=3.0)]),
         render=RenderSpec(resolution=[320, 240], preset="standard"),

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from generator.config import ConfigError, from_dict
+from generator.dataset.calibration import SR300_DEPTH, Rig
+from generator.dataset.colorspace import linear_to_srgb, srgb_to_linear
 from generator.sensor import (
-    SR300_DEPTH,
-    Rig,
     SR300Config,
     axial_sigma,
     native_to_mm,
@@ -18,7 +18,7 @@ from generator.sensor import (
     simulate_depth,
     warp_to_color_view,
 )
-from generator.sensor.color import add_noise, camera_lut, color_view_depth, linear_to_srgb, srgb_to_linear
+from generator.sensor.color import add_noise, camera_lut, color_view_depth
 
 W, H = 320, 240
 INTR = SR300_DEPTH.scaled(W, H)
@@ -242,12 +242,3 @@ def test_colormap_from_reused_maps_matches_the_exact_one():
     diff = np.abs(exact.astype(int) - fast).max(-1)
     assert (diff <= 2).mean() > 0.995
     assert np.array_equal(exact.any(-1), fast.any(-1)) or (exact.any(-1) != fast.any(-1)).mean() < 0.002
-
-
-@pytest.mark.parametrize("size", [(320, 240), (160, 120), (640, 480), (320, 200)])
-def test_scaled_intrinsics_match_the_render_cameras(size):
-    from generator.cameras import intrinsics_for
-
-    i = SR300_DEPTH.scaled(*size)
-    assert (i.fx, i.fy, i.cx, i.cy) == pytest.approx(intrinsics_for(*size))
-    assert (i.width, i.height) == size

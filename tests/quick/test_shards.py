@@ -1,15 +1,19 @@
 """Shard format: sample codec round trips, deterministic bytes, atomic writer, manifest."""
 
+import dataclasses
 import json
+import os
 import tarfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 import webdataset as wds
 
-from generator.build import sample_codec as codec
-from generator.build import shards as sh
-from generator.build.synthetic import draw_images, raw_layers, sample_annotation
+from generator.dataset import codec
+from generator.dataset import shards as sh
+from generator.dataset.annotation import Annotation
+from tests.fixtures.synthetic_dataset import draw_images, raw_layers, sample_annotation
 
 
 def _sample(seed=0, key="scene0000/head_centre/00000000", with_object=True):
@@ -30,23 +34,23 @@ def _samples(n, seed=0):
 
 def test_sample_round_trip_is_exact_for_images_and_rounded_for_floats():
     ann, images = _sample()
-    enc = codec.encode_sample(ann["key"], images, ann)
+    enc = codec.encode_sample(ann.key, images, ann)
     assert set(enc) == {"__key__", "color.png", "color_on_depth.png", "depth.png", "mask.png", "json"}
     dec_images, dec_ann = codec.decode_sample(enc)
     for name, img in images.items():
         assert dec_images[name].dtype == img.dtype and np.array_equal(dec_images[name], img), name
-    np.testing.assert_allclose(dec_ann["joints_3d"], ann["joints_3d"], atol=0.6e-6)
-    np.testing.assert_allclose(dec_ann["extrinsics"], ann["extrinsics"], atol=0.6e-6)
-    assert dec_ann["visible"] == ann["visible"].tolist() and dec_ann["object_id"] == "ball"
-    assert dec_ann["key"] == ann["key"]
+    np.testing.assert_allclose(dec_ann["joints_3d"], ann.joints_3d, atol=0.6e-6)
+    np.testing.assert_allclose(dec_ann["extrinsics"], ann.extrinsics, atol=0.6e-6)
+    assert dec_ann["visible"] == ann.visible.tolist() and dec_ann["object_id"] == "ball"
+    assert dec_ann["key"] == ann.key
+    assert Annotation.from_dict(dec_ann).intrinsics == ann.intrinsics
 
 
 def test_encoding_is_deterministic_and_independent_of_dict_order():
     ann, images = _sample()
-    a = codec.encode_sample(ann["key"], images, ann)
-    b = codec.encode_sample(
-        ann["key"], dict(reversed(list(images.items()))), dict(reversed(list(ann.items())))
-    )
+    a = codec.encode_sample(ann.key, images, ann)
+    shuffled = Annotation(**dict(reversed(list(dataclasses.asdict(ann).items()))))
+    b = codec.encode_sample(ann.key, dict(reversed(list(images.items()))), shuffled)
     assert a == b
     assert b"-0.0," not in a["json"]  # negative zero normalised
     assert json.loads(a["json"]) == json.loads(codec.encode_annotation(json.loads(a["json"])))
@@ -60,13 +64,15 @@ def test_bad_keys_are_refused(key):
 
 def test_bad_annotation_and_images_name_the_field():
     ann, images = _sample()
-    bad = dict(ann, joints_3d=np.full((21, 3), np.nan))
-    with pytest.raises(codec.SampleError, match=r"joints_3d\[0\]\[0\]"):
-        codec.encode_sample(ann["key"], images, bad)
+    with pytest.raises(codec.SampleError, match="joints_3d.*NaN"):
+        dataclasses.replace(ann, joints_3d=np.full((21, 3), np.nan))
+    bad = dataclasses.replace(ann, augmentation={"noise": {"sigma": float("inf")}})
+    with pytest.raises(codec.SampleError, match=r"json.augmentation.noise.sigma"):
+        codec.encode_sample(ann.key, images, bad)
     with pytest.raises(codec.SampleError, match="depth.png: expected"):
-        codec.encode_sample(ann["key"], dict(images, depth=images["depth"].astype(np.float32)), ann)
+        codec.encode_sample(ann.key, dict(images, depth=images["depth"].astype(np.float32)), ann)
     with pytest.raises(codec.SampleError, match="missing image entries"):
-        codec.encode_sample(ann["key"], {"depth": images["depth"]}, ann)
+        codec.encode_sample(ann.key, {"depth": images["depth"]}, ann)
     with pytest.raises(codec.SampleError, match="sample key"):
         codec.encode_sample("other/cam/00000000", images, ann)
 
@@ -74,19 +80,20 @@ def test_bad_annotation_and_images_name_the_field():
 def test_raw_sample_round_trip_and_deterministic_npz():
     ann, images = _sample()
     layers = raw_layers(images)
-    a = codec.encode_raw_sample(ann["key"], layers, ann)
-    b = codec.encode_raw_sample(ann["key"], layers, ann)
+    a = codec.encode_raw_sample(ann.key, layers, ann)
+    b = codec.encode_raw_sample(ann.key, layers, ann)
     assert a["layers.npz"] == b["layers.npz"]
     back, dec_ann = codec.decode_raw_sample(a)
     assert set(back) == set(layers)
-    for k, v in layers.items():
-        assert back[k].dtype == v.dtype and np.array_equal(back[k], v), k
+    for k, v in layers.items():  # stored as the layer contract's float32 / bool
+        want = np.float32 if v.dtype.kind == "f" else bool
+        assert back[k].dtype == want and np.array_equal(back[k], v.astype(want)), k
     with np.load(__import__("io").BytesIO(a["layers.npz"])) as z:  # plain numpy reads it too
         assert z["depth"].dtype == np.float32
     with pytest.raises(codec.SampleError, match="mask_hand"):
-        codec.encode_raw_sample(ann["key"], dict(layers, mask_hand=layers["mask_hand"].astype(np.uint8)), ann)
-    with pytest.raises(codec.SampleError, match="'depth' layer"):
-        codec.encode_raw_sample(ann["key"], {"albedo": layers["albedo"]}, ann)
+        codec.encode_raw_sample(ann.key, dict(layers, mask_hand=layers["mask_hand"].astype(np.float32)), ann)
+    with pytest.raises(codec.SampleError, match="missing layer"):
+        codec.encode_raw_sample(ann.key, {"albedo": layers["albedo"]}, ann)
 
 
 def test_shard_write_read_round_trip_through_webdataset(tmp_path):
@@ -183,3 +190,65 @@ def test_manifest_aggregates_sidecars(tmp_path):
 def test_bad_shard_name_is_refused(tmp_path):
     with pytest.raises(sh.ShardError, match="shard name"):
         sh.ShardWriter(tmp_path, "a.b")
+
+
+def test_data_set_files_are_readable_by_others(tmp_path):
+    old = os.umask(0o077)  # even a strict umask leaves the data set readable
+    try:
+        with sh.ShardWriter(tmp_path / "shards", "shard-000000") as w:
+            w.write(_samples(1)[0])
+        sh.write_manifest(tmp_path, {"x": 1}, 0)
+    finally:
+        os.umask(old)
+    for path in (tmp_path / "shards/shard-000000.tar", tmp_path / "shards/shard-000000.tar.json",
+                 tmp_path / "manifest.json"):  # fmt: skip
+        assert path.stat().st_mode & 0o777 == 0o644, path
+
+
+_SLOW_MANIFEST_JOB = """
+import sys, time
+from generator.dataset import shards as sh
+from tests.quick.test_shards import _samples
+root, name, delay, slow = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4] == "slow"
+time.sleep(delay)
+with sh.ShardWriter(root + "/shards", name) as w:
+    w.write(_samples(1)[0])
+if slow:  # a slow file system: the manifest is written half a second after the shards were listed
+    real = sh.write_json_atomic
+    sh.write_json_atomic = lambda *a, **k: (time.sleep(0.5), real(*a, **k))
+sh.write_manifest(root, {"x": 1}, 0)
+"""
+
+
+def test_concurrent_shard_jobs_never_drop_each_others_shards(tmp_path):
+    """Job A lists the finished shards, then takes long to write the manifest; job B finishes its
+    shard meanwhile and writes its manifest first. A's manifest must still list B's shard."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[2]
+    run = [sys.executable, "-c", _SLOW_MANIFEST_JOB, str(tmp_path)]
+    a = subprocess.Popen([*run, "shard-000000", "0", "slow"], cwd=root)
+    b = subprocess.Popen([*run, "shard-000001", "0.25", "fast"], cwd=root)
+    assert a.wait(60) == 0 and b.wait(60) == 0
+    names = [s["name"] for s in sh.read_manifest(tmp_path)["shards"]]
+    assert names == ["shard-000000.tar", "shard-000001.tar"]
+
+
+def test_the_annotation_table_of_the_docs_states_the_schema():
+    """docs/dataset_format.md section 3 lists exactly the fields of `Annotation`, required as marked."""
+    import re
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "dataset_format.md").read_text()
+    section = text.split("## 3. The annotation", 1)[1].split("\n## ", 1)[0]
+    documented = {}
+    for row in re.findall(r"^\| (`[^|]+`) \| (\w+) \|", section, re.M):
+        for name in re.findall(r"`(\w+)`", row[0]):
+            documented[name] = row[1]
+    schema = {f.name: f for f in Annotation.fields()}
+    assert set(documented) == set(schema)
+    for name, required in documented.items():
+        expected = "yes" if schema[name].metadata["required"] else "no"
+        if name in ("augmentation", "variant"):
+            expected = "composited"
+        assert required == expected, name

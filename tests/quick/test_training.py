@@ -14,13 +14,13 @@ import webdataset as wds
 from generator.config import ConfigError, from_dict
 from handmodel import ROOT
 from training import train_halnet, train_jornet
-from training.cli import load_train_config
 from training.cli import main as train_main
 from training.config import HALNetConfig, JORNetConfig
 from training.data.datasets import FrameDataset
 from training.data.records import DataError, ShardSet, SynthHandsFolder
 from training.data.stick_shards import make_sample, write_stick_dataset
 from training.engine import load_checkpoint, make_optimizer
+from training.entry import load_train_config
 from training.eval_cli import main as eval_main
 from training.export import export_onnx, max_difference
 from training.models import build_model
@@ -40,6 +40,17 @@ def stick(tmp_path_factory):
 def config(cls, root, **extra):
     data = {"train": [str(root)], **DATA, **extra.pop("data", {})}
     return from_dict(cls, {"model": {"width": W}, "data": data, **extra})
+
+
+def test_stick_sets_are_valid_data_sets(stick, tmp_path):
+    """Written by the build's own writer, stick sets pass `synthhands validate`, raw layers too."""
+    from generator.pipeline.validate import validate
+
+    assert validate(stick, quiet=True) == []
+    raw = write_stick_dataset(tmp_path / "raw", samples=3, shard_size=2, width=96, height=72, raw=True)
+    assert validate(raw, quiet=True) == []
+    sidecar = json.loads((stick / "shards" / "shard-000000.tar.json").read_text())
+    assert sidecar["samples"] == 6 and len(sidecar["sample_sha256"]) == 6
 
 
 def test_shard_round_trip_keys_with_slashes(stick):
@@ -69,7 +80,11 @@ def test_broken_data_sets_are_named(tmp_path, stick):
         ShardSet(tmp_path)
     bad = tmp_path / "bad"
     (bad / "shards").mkdir(parents=True)
-    (bad / "manifest.json").write_text(json.dumps({"shards": [{"name": "gone.tar", "samples": 1}]}))
+    (bad / "manifest.json").write_text(
+        json.dumps(
+            {"format": "synthhands-shards", "shards": [{"name": "gone.tar", "samples": 1}], "raw_shards": []}
+        )
+    )
     with pytest.raises(DataError, match="gone.tar"):
         ShardSet(bad)
 
@@ -251,7 +266,7 @@ def test_cli_train_resume_eval_and_export(tmp_path, stick, capsys):
 
 def test_reads_the_build_shard_writer_format(tmp_path):
     """Data sets written by generator.build (here its Blender-free writer) read the same way."""
-    synthetic = pytest.importorskip("generator.build.synthetic")
+    synthetic = pytest.importorskip("tests.fixtures.synthetic_dataset")
     synthetic.write_synthetic_dataset(tmp_path / "ds", scenes=1, frames=2, width=160, height=120)
     cfg = config(JORNetConfig, tmp_path / "ds")
     ds = FrameDataset(cfg.data.train, "jornet", cfg, train=True)
@@ -261,10 +276,10 @@ def test_reads_the_build_shard_writer_format(tmp_path):
 
 
 def test_raw_layers_are_composited_on_the_fly_with_new_draws_each_epoch(tmp_path):
-    pytest.importorskip("generator.compositor")
+    pytest.importorskip("generator.compositing.compositor")
     root = write_stick_dataset(tmp_path / "raw", samples=2, shard_size=2, width=160, height=120, raw=True)
     cfg = config(HALNetConfig, root, data={"composite": True})
-    ds = FrameDataset(cfg.data.train, "halnet", cfg, train=True)  # the real generator.compositor
+    ds = FrameDataset(cfg.data.train, "halnet", cfg, train=True)  # the real generator.compositing.compositor
     a = ds[0]["input"]
     ds.set_epoch(1)
     b = ds[0]["input"]

@@ -19,11 +19,11 @@ from training.data.transforms import SAMPLERS
 
 
 def default_compositor(data_cfg) -> Composite:
-    """generator.compositor.composite, with a bank from data.textures / skins / backgrounds, as the
-    hook for raw-layer shards."""
-    if importlib.util.find_spec("generator.compositor") is None:
-        raise RuntimeError("data.composite: generator.compositor is not installed")
-    module = importlib.import_module("generator.compositor")
+    """`generator.compositing.compositor.composite` with a bank from data.textures / skins /
+    backgrounds: the hook for raw-layer shards."""
+    if importlib.util.find_spec("generator.compositing.compositor") is None:
+        raise RuntimeError("data.composite: generator.compositing.compositor is not installed")
+    module = importlib.import_module("generator.compositing.compositor")
     bank = module.AugmentationBank.from_folders(data_cfg.textures, data_cfg.skins, data_cfg.backgrounds)
 
     def hook(layers: dict, seed: int) -> dict:

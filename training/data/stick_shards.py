@@ -4,9 +4,10 @@ For tests and quick CPU runs before (or besides) real builds. Each sample is a r
 right) hand pose from handmodel's forward kinematics, drawn as spheres swept along the bones and
 over the palm (z-buffered, per-pixel sphere depth), in front of a textured background plane,
 seen by the SR300 depth camera (colour registered to depth) and by the colour camera offset by the
-published extrinsic. The files, keys, json fields and manifest are those of DESIGN.md 4 and the
-training data contract, so everything that reads them reads real builds too. It is NOT a
-substitute for the Blender renders: no skin, no objects, no sensor noise beyond sprinkled holes.
+published extrinsic. Samples, shards, sidecars and manifest are written by `generator.dataset`
+(the build's own writer), so the sets pass `synthhands validate` and everything that reads them
+reads real builds too. It is NOT a substitute for the Blender renders: no skin, no objects, no
+sensor noise beyond sprinkled holes.
 
     python -m training.data.stick_shards OUT --samples 64 --shard-size 32 --seed 0
 """
@@ -14,24 +15,19 @@ substitute for the Blender renders: no skin, no objects, no sensor noise beyond 
 from __future__ import annotations
 
 import argparse
-import hashlib
-import io
-import json
-import os
 import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
-import webdataset as wds
 
+from generator.compositing.labels import occlusion
+from generator.dataset.annotation import VISIBLE, Annotation, toolkit_version
+from generator.dataset.calibration import SR300_DEPTH, SR300_DEPTH_RANGE_M, Rig, project
+from generator.dataset.codec import encode_raw_sample, encode_sample
+from generator.dataset.shards import RAW_DIR, SHARDS_DIR, ShardWriter, write_manifest
 from handmodel import DEFAULT_BONE_LENGTHS, PARENTS, ROOT, forward_kinematics, sample_in_limits
-from training.crop import project, scale_intrinsics
 
-SR300_DEPTH = {"fx": 475.62, "fy": 475.62, "cx": 311.125, "cy": 245.965, "width": 640, "height": 480}
-SR300_COLOR = {"fx": 617.173, "fy": 617.173, "cx": 315.453, "cy": 242.259, "width": 640, "height": 480}
-COLOR_FROM_DEPTH_T = np.array([24.7, -0.0471401, 3.72045]) / 1000.0
-VERSION = "stick-1"
 SKIN = np.array([[224, 172, 140], [198, 134, 99], [141, 85, 54], [92, 56, 36]], np.float64)
 
 
@@ -50,13 +46,9 @@ def sample_pose(rng: np.random.Generator, side: str = "left") -> tuple[np.ndarra
     theta = np.concatenate([np.zeros(3), cv2.Rodrigues(R)[0].ravel(), angles])
     j0 = forward_kinematics(theta, DEFAULT_BONE_LENGTHS, side=side)
     z = rng.uniform(0.3, 0.6)
-    uv = np.array([rng.uniform(0.3, 0.7) * 640, rng.uniform(0.35, 0.75) * 480])
+    uv = np.array([rng.uniform(0.3, 0.7) * SR300_DEPTH.width, rng.uniform(0.35, 0.75) * SR300_DEPTH.height])
     target = np.array(
-        [
-            (uv[0] - SR300_DEPTH["cx"]) / SR300_DEPTH["fx"] * z,
-            (uv[1] - SR300_DEPTH["cy"]) / SR300_DEPTH["fy"] * z,
-            z,
-        ]
+        [(uv[0] - SR300_DEPTH.cx) / SR300_DEPTH.fx * z, (uv[1] - SR300_DEPTH.cy) / SR300_DEPTH.fy * z, z]
     )
     theta[:3] = target - j0[ROOT]
     return theta, j0 + theta[:3]
@@ -84,20 +76,20 @@ def hand_spheres(joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(centres), np.concatenate(radii)
 
 
-def render_spheres(centres: np.ndarray, radii: np.ndarray, intr: dict) -> tuple[np.ndarray, np.ndarray]:
+def render_spheres(centres: np.ndarray, radii: np.ndarray, intr) -> tuple[np.ndarray, np.ndarray]:
     """Z-buffered spheres -> (depth (H, W) m, 0 where empty; shading (H, W) = normal . view)."""
-    h, w = intr["height"], intr["width"]
+    h, w = intr.height, intr.width
     depth = np.full((h, w), np.inf)
     shade = np.zeros((h, w))
     uv = project(centres, intr)
     for (u, v), c, r in zip(uv, centres, radii):
-        pr = intr["fx"] * r / c[2]
+        pr = intr.fx * r / c[2]
         x0, x1 = int(max(0, np.floor(u - pr))), int(min(w, np.ceil(u + pr) + 1))
         y0, y1 = int(max(0, np.floor(v - pr))), int(min(h, np.ceil(v + pr) + 1))
         if x0 >= x1 or y0 >= y1:
             continue
         xs, ys = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
-        d2 = (((xs - u) / intr["fx"]) ** 2 + ((ys - v) / intr["fy"]) ** 2) * c[2] ** 2
+        d2 = (((xs - u) / intr.fx) ** 2 + ((ys - v) / intr.fy) ** 2) * c[2] ** 2
         inside = d2 < r * r
         dz = np.sqrt(np.maximum(r * r - d2, 0))
         z = c[2] - dz
@@ -120,20 +112,21 @@ def _background(rng: np.random.Generator, h: int, w: int):
     return depth, np.clip(base + noise, 0, 255)
 
 
-def draw_view(joints: np.ndarray, intr: dict, rng_bg: np.random.Generator, skin: np.ndarray):
+def draw_view(joints: np.ndarray, intr, rng_bg: np.random.Generator, skin: np.ndarray):
     """-> (depth mm uint16, colour uint8 RGB, mask uint8) of one camera."""
     hd, shade = render_spheres(*hand_spheres(joints), intr)
-    bg_d, bg_c = _background(rng_bg, intr["height"], intr["width"])
+    bg_d, bg_c = _background(rng_bg, intr.height, intr.width)
     hand = (hd > 0) & (hd < bg_d)
     depth = np.where(hand, hd, bg_d)
     color = np.where(hand[..., None], skin * (0.35 + 0.65 * shade[..., None]), bg_c)
     mm = np.rint(depth * 1000.0)
-    mm[(depth > 1.5) | (depth < 0.2)] = 0  # SR300 range
+    lo, hi = SR300_DEPTH_RANGE_M
+    mm[(depth > hi) | (depth < lo)] = 0
     return mm.astype(np.uint16), color.astype(np.uint8), hand.astype(np.uint8)
 
 
-def raw_layers(joints: np.ndarray, intr: dict, skin: np.ndarray) -> dict[str, np.ndarray]:
-    """The render-layer dict of the compositor's contract (generator.compositor.LAYER_SPEC) for the
+def raw_layers(joints: np.ndarray, intr, skin: np.ndarray) -> dict[str, np.ndarray]:
+    """The render layers (`generator.dataset.layers`) of the
     hand alone (no background: the compositor adds one): linear albedo x diffuse light."""
     hd, shade = render_spheres(*hand_spheres(joints), intr)
     hand = hd > 0
@@ -160,20 +153,6 @@ def raw_layers(joints: np.ndarray, intr: dict, skin: np.ndarray) -> dict[str, np
     }
 
 
-def _npz(layers: dict[str, np.ndarray]) -> bytes:
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **layers)
-    return buf.getvalue()
-
-
-def _png(img: np.ndarray) -> bytes:
-    if img.ndim == 3:
-        img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-    ok, buf = cv2.imencode(".png", img)
-    assert ok
-    return buf.tobytes()
-
-
 def make_sample(
     index: int, seed: int, width: int = 640, height: int = 480, side: str = "left", raw: bool = False
 ) -> dict:
@@ -182,67 +161,48 @@ def make_sample(
     ss = np.random.SeedSequence([seed, index])
     rng = np.random.default_rng(ss)
     theta, joints = sample_pose(rng, side)
-    d_intr = scale_intrinsics(SR300_DEPTH, width, height)
-    c_intr = scale_intrinsics(SR300_COLOR, width, height)
+    rig = Rig.sr300(width, height)
     skin_id = int(rng.integers(len(SKIN)))
     skin = SKIN[skin_id] * rng.uniform(0.9, 1.1)
     bg_seed = int(rng.integers(2**31))
-    depth, color_on_depth, mask = draw_view(joints, d_intr, np.random.default_rng(bg_seed), skin)
+    depth, color_on_depth, mask = draw_view(joints, rig.depth, np.random.default_rng(bg_seed), skin)
     holes = rng.random(depth.shape) < 0.01
     depth[holes] = 0
-    _, color, _ = draw_view(joints + COLOR_FROM_DEPTH_T, c_intr, np.random.default_rng(bg_seed), skin)
-    uv = project(joints, d_intr)
-    hd, _ = render_spheres(*hand_spheres(joints), d_intr)
-    iu = np.clip(np.rint(uv).astype(int), 0, [width - 1, height - 1])
-    inside = (uv[:, 0] >= 0) & (uv[:, 0] < width) & (uv[:, 1] >= 0) & (uv[:, 1] < height)
-    visible = inside & (np.abs(hd[iu[:, 1], iu[:, 0]] - joints[:, 2]) < 0.02)
-    key = f"stick{index // 8:04d}/cam0/{index % 8:08d}"
-    meta = {
-        "key": key,
-        "joints_3d": joints.tolist(),
-        "joints_2d": uv.tolist(),
-        "visible": visible.tolist(),
-        "theta": theta.tolist(),
-        "bone_lengths": DEFAULT_BONE_LENGTHS.tolist(),
-        "shape_scale": [1.0, 1.0, 1.0],
-        "side": side,
-        "skin_id": skin_id,
-        "object_id": None,
-        "object_pose": None,
-        "camera": "cam0",
-        "intrinsics": d_intr,
-        "color_intrinsics": c_intr,
-        "extrinsics": np.eye(4).tolist(),
-        "seed": int(ss.generate_state(1)[0]),
-        "version": VERSION,
-    }
+    in_color = joints @ np.asarray(rig.R).T + np.asarray(rig.t)
+    _, color, _ = draw_view(in_color, rig.color, np.random.default_rng(bg_seed), skin)
+    uv = project(joints, rig.depth)
+    hand_depth, _ = render_spheres(*hand_spheres(joints), rig.depth)
+    scene, frame = f"stick{index // 8:04d}", index % 8
+    key = f"{scene}/cam0/{frame:08d}"
+    ann = Annotation(
+        key=key,
+        joints_3d=joints,
+        joints_2d=uv,
+        visible=occlusion(joints, uv, hand_depth) == VISIBLE,
+        theta=theta,
+        theta_world=theta,  # the world is the camera frame here
+        bone_lengths=DEFAULT_BONE_LENGTHS,
+        shape_scale=np.ones(3),
+        side=side,
+        sex=("female", "male")[index % 2],
+        skin_id=f"stick/skin-{skin_id}",
+        object_id=None,
+        object_pose=None,
+        camera="cam0",
+        intrinsics=rig.depth,
+        color_intrinsics=rig.color,
+        color_from_depth=rig.color_from_depth,
+        extrinsics=np.eye(4),
+        seed=int(ss.generate_state(1)[0]),
+        version=toolkit_version(),
+        augmentation=None if raw else {"generator": "stick", "background_seed": bg_seed},
+        scene=scene,
+        frame=frame,
+    )
     if raw:
-        return {
-            "__key__": key,
-            "layers.npz": _npz(raw_layers(joints, d_intr, skin)),
-            "json": json.dumps(meta).encode(),
-        }
-    return {
-        "__key__": key,
-        "color.png": _png(color),
-        "color_on_depth.png": _png(color_on_depth),
-        "depth.png": _png(depth),
-        "mask.png": _png(mask),
-        "json": json.dumps(meta).encode(),
-    }
-
-
-def write_shard(path: Path, samples: list[dict]) -> dict:
-    """Write a tar to a temporary name, rename when complete; -> manifest entry."""
-    tmp = path.with_name(path.name + ".tmp")
-    buf = io.BytesIO()
-    with wds.TarWriter(buf) as sink:
-        for s in samples:
-            sink.write(s)
-    data = buf.getvalue()
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-    return {"name": path.name, "samples": len(samples), "sha256": hashlib.sha256(data).hexdigest()}
+        return encode_raw_sample(key, raw_layers(joints, rig.depth, skin), ann)
+    images = {"color": color, "color_on_depth": color_on_depth, "depth": depth, "mask": mask}
+    return encode_sample(key, images, ann)
 
 
 def write_stick_dataset(
@@ -258,15 +218,11 @@ def write_stick_dataset(
     """Write `samples` stick-hand samples as a shard data set at `root` (manifest.json + shards/,
     and raw/ with the same samples as render layers when `raw`)."""
     root = Path(root)
-    listings = {}
-    for kind in ("shards", "raw") if raw else ("shards",):
-        (root / kind).mkdir(parents=True, exist_ok=True)
-        entries = []
+    for folder in (SHARDS_DIR, RAW_DIR) if raw else (SHARDS_DIR,):
         for s0 in range(0, samples, shard_size):
-            indices = range(s0, min(samples, s0 + shard_size))
-            batch = [make_sample(i, seed, width, height, side, raw=kind == "raw") for i in indices]
-            entries.append(write_shard(root / kind / f"shard-{s0 // shard_size:06d}.tar", batch))
-        listings[kind] = entries
+            with ShardWriter(root / folder, f"shard-{s0 // shard_size:06d}") as writer:
+                for i in range(s0, min(samples, s0 + shard_size)):
+                    writer.write(make_sample(i, seed, width, height, side, raw=folder == RAW_DIR))
     config = {
         "generator": "training.data.stick_shards",
         "samples": samples,
@@ -274,15 +230,7 @@ def write_stick_dataset(
         "height": height,
         "side": side,
     }
-    manifest = {
-        "shards": listings["shards"],
-        "raw_shards": listings.get("raw", []),
-        "config": config,
-        "seed": seed,
-    }
-    tmp = root / "manifest.json.tmp"
-    tmp.write_text(json.dumps(manifest, indent=1))
-    os.replace(tmp, root / "manifest.json")
+    write_manifest(root, config, seed, {"complete": True})
     return root
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from generator.dataset.calibration import backproject, project
 from handmodel import ROOT
 from training import crop as C
 from training.losses import gaussian_heatmaps, to_heatmap_coords
@@ -29,17 +30,17 @@ def stride8(n: int) -> int:
 def frame_inputs(frame: dict, width: int, height: int, rgbd: bool):
     """Resize and normalise a frame: (depth_m (H, W), color (H, W, 3) or None, intrinsics, joints_2d)."""
     depth_mm, color = C.resize_frame(frame["depth_mm"], frame["color"] if rgbd else None, width, height)
-    intr = C.scale_intrinsics(frame["intrinsics"], width, height)
+    intr = frame["intrinsics"].scaled(width, height)
     depth = C.preprocess_depth(depth_mm)
     color = C.preprocess_color(color) if rgbd else None
-    return depth, color, intr, C.project(frame["joints_3d"], intr)
+    return depth, color, intr, project(frame["joints_3d"], intr)
 
 
-def _common(frame: dict, intr: dict, uv: np.ndarray) -> dict:
+def _common(frame: dict, intr, uv: np.ndarray) -> dict:
     return {
         "joints_2d": uv.astype(np.float32),
         "joints_3d": frame["joints_3d"].astype(np.float32),
-        "intrinsics": np.array([intr["fx"], intr["fy"], intr["cx"], intr["cy"]], np.float32),
+        "intrinsics": np.array(intr.params, np.float32),
     }
 
 
@@ -55,12 +56,12 @@ def halnet_sample(frame: dict, cfg, rng: np.random.Generator | None = None) -> d
     return {"input": C.stack_channels(depth, color), "heatmaps": hm, **_common(frame, intr, uv)}
 
 
-def noisy_root(frame: dict, intr: dict, noise_mm: float, rng: np.random.Generator | None):
+def noisy_root(frame: dict, intr, noise_mm: float, rng: np.random.Generator | None):
     """Ground-truth root + uniform noise in [-n, n] mm per axis -> (integer (u, v), z m)."""
     root = frame["joints_3d"][ROOT].copy()
     if rng is not None and noise_mm > 0:
         root += rng.uniform(-noise_mm, noise_mm, 3) / 1000.0
-    u, v = np.rint(C.project(root, intr)).astype(int)
+    u, v = np.rint(project(root, intr)).astype(int)
     return int(u), int(v), float(root[2])
 
 
@@ -82,7 +83,7 @@ def jornet_sample(frame: dict, cfg, rng: np.random.Generator | None = None) -> d
     u, v, z = noisy_root(frame, intr, d.root_noise_mm, rng)
     crop = C.make_crop(u, v, z, d.frame_width, d.crop_size)
     cd, cc = C.crop_inputs(depth, color, crop)
-    root_3d = C.backproject(np.array([u, v]), z, intr)  # the exact point the crop is centred on
+    root_3d = backproject(np.array([u, v]), z, intr)  # the exact point the crop is centred on
     n = stride8(d.crop_size)
     hm = gaussian_heatmaps(to_heatmap_coords(crop.to_crop(uv[joints])), n, n, d.heatmap_sigma)
     out.update(input=C.stack_channels(cd, cc), heatmaps=hm)

@@ -1,1 +1,0 @@
-"""Data set builds: shard format, build orchestration, tools over finished data sets."""

@@ -1,0 +1,250 @@
+"""The augmentation bank: object textures, skins and RGB-D backgrounds, decoded once and cached.
+
+`generator.compositing.compositor.composite` draws from it; a DataLoader worker fills its own
+cache (the cache is not pickled). Backgrounds are prepared as the render camera sees them
+(`AugmentationBank.background`), so a shifted background is a slice, not a copy.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from generator.dataset.calibration import Intrinsics
+from generator.dataset.colorspace import luminance, srgb_to_linear
+
+
+def _read_rgb(path: Path) -> np.ndarray:
+    """PNG/JPEG -> (H, W, 3) uint8 RGB; a clear error naming the file."""
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: file not found")
+    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise ValueError(f"{path}: not a readable image")
+    if img.dtype != np.uint8:
+        raise ValueError(f"{path}: expected 8-bit colour, got {img.dtype}")
+    if img.ndim == 2:
+        img = np.repeat(img[..., None], 3, axis=2)
+    elif img.shape[2] == 4:
+        img = img[..., :3]
+    elif img.shape[2] != 3:
+        raise ValueError(f"{path}: expected RGB, got {img.shape[2]} channels")
+    return np.ascontiguousarray(img[..., ::-1])
+
+
+def _partial(name: str) -> bool:
+    return name.startswith(".") or ".tmp" in name or ".part" in name
+
+
+@dataclass(frozen=True)
+class Background:
+    """An RGB-D frame: colour (H, W, 3) uint8 registered to depth (H, W) uint16 mm (0 invalid).
+
+    `ideal`: the depth is exact (a rendered background) and goes through the sensor model like the
+    render; False: a real capture, already sensor data. `load` decides: rendered when the folder
+    holds the asset bank's `layout.json` or the depth has no invalid pixel at all (a real SR300
+    frame always has holes).
+    """
+
+    color: np.ndarray
+    depth_mm: np.ndarray
+    intrinsics: Intrinsics
+    ideal: bool = False
+
+    @staticmethod
+    def load(folder: str | Path) -> Background:
+        """Read `color.png`, `depth.png` (uint16 mm) and `intrinsics.json` from `folder`."""
+        folder = Path(folder)
+        if not folder.is_dir():
+            raise FileNotFoundError(f"{folder}: background folder not found")
+        color = _read_rgb(folder / "color.png")
+        dpath = folder / "depth.png"
+        if not dpath.is_file():
+            raise FileNotFoundError(f"{dpath}: file not found")
+        depth = cv2.imread(str(dpath), cv2.IMREAD_UNCHANGED)
+        if depth is None or depth.dtype != np.uint16 or depth.ndim != 2:
+            raise ValueError(f"{dpath}: expected a one-channel uint16 PNG (millimetres)")
+        intr = Intrinsics.from_json(folder / "intrinsics.json")
+        for name, img in (("color.png", color), ("depth.png", depth)):
+            if img.shape[:2] != (intr.height, intr.width):
+                raise ValueError(
+                    f"{folder / name}: size {img.shape[1]}x{img.shape[0]} differs from intrinsics.json "
+                    f"{intr.width}x{intr.height}"
+                )
+        ideal = (folder / "layout.json").is_file() or not (depth == 0).any()
+        return Background(color, depth, intr, ideal)
+
+
+class AugmentationBank:
+    """Textures, skins and backgrounds, loaded lazily from paths (or given as arrays) and cached.
+
+    textures: tileable object textures, skins: textures in the hand mesh's UV space (PNG paths or
+    (h, w, 3) uint8 RGB arrays); backgrounds: folders (see `Background.load`) or `Background`s.
+    The cache holds decoded linear textures and backgrounds resampled to the render camera; it is
+    per process (a DataLoader worker fills its own) and bounded by `cache_size` entries.
+    """
+
+    def __init__(self, textures=(), skins=(), backgrounds=(), cache_size: int = 64):
+        self.textures = list(textures)
+        self.skins = list(skins)
+        self.backgrounds = list(backgrounds)
+        self.cache_size = int(cache_size)
+        self._cache: OrderedDict = OrderedDict()
+
+    @classmethod
+    def from_folders(
+        cls, textures=None, skins=None, backgrounds=None, cache_size: int = 64
+    ) -> AugmentationBank:
+        """Every `*.png`/`*.jpg` in `textures` and `skins`, every sub-folder of `backgrounds`
+        (names starting with '.' or holding '.tmp' / '.part' are files still being written)."""
+
+        def images(d):
+            if d is None:
+                return []
+            d = Path(d)
+            if not d.is_dir():
+                raise FileNotFoundError(f"{d}: folder not found")
+            return sorted(
+                p
+                for p in d.iterdir()
+                if p.suffix.lower() in (".png", ".jpg", ".jpeg") and not _partial(p.name)
+            )
+
+        bgs = []
+        if backgrounds is not None:
+            b = Path(backgrounds)
+            if not b.is_dir():
+                raise FileNotFoundError(f"{b}: folder not found")
+            bgs = sorted(p for p in b.iterdir() if p.is_dir() and not _partial(p.name))
+        return cls(images(textures), images(skins), bgs, cache_size)
+
+    def __getstate__(self):  # workers start with an empty cache, not a copy of the parent's
+        state = dict(self.__dict__)
+        state["_cache"] = OrderedDict()
+        return state
+
+    def _cached(self, key, make):
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
+        value = make()
+        self._cache[key] = value
+        while len(self._cache) > self.cache_size:
+            self._cache.popitem(last=False)
+        return value
+
+    def _linear_image(self, kind: str, items: list, i: int) -> np.ndarray:
+        def make():
+            item = items[i]
+            img = _read_rgb(Path(item)) if isinstance(item, str | Path) else np.asarray(item)
+            if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
+                raise ValueError(f"{kind} {i}: expected (h, w, 3) uint8 RGB, got {img.dtype} {img.shape}")
+            lin = srgb_to_linear(img)
+            lin.flags.writeable = False
+            return lin
+
+        return self._cached((kind, i), make)
+
+    def texture(self, i: int) -> np.ndarray:
+        """Object texture i, (h, w, 3) float32 linear."""
+        return self._linear_image("texture", self.textures, i)
+
+    def skin(self, i: int) -> np.ndarray:
+        """Skin texture i, (h, w, 3) float32 linear."""
+        return self._linear_image("skin", self.skins, i)
+
+    def background(self, i: int, intr: Intrinsics, pad: int) -> PreparedBackground:
+        """Background i seen by the render camera `intr`, padded by `pad` px on every side.
+
+        The bank image is resampled as seen by a camera at the same centre with the render
+        intrinsics (nearest for depth, bilinear for colour); beyond its border it is mirrored. A
+        shifted background is then a slice (no copy). For an ideal (rendered) background the
+        normals (from depth differences) and the albedo luminance the sensor model needs are
+        prepared too.
+        """
+
+        def make():
+            item = self.backgrounds[i]
+            bg = item if isinstance(item, Background) else Background.load(item)
+            bi = bg.intrinsics
+            u = (np.arange(-pad, intr.width + pad, dtype=np.float32) - intr.cx) / intr.fx
+            v = (np.arange(-pad, intr.height + pad, dtype=np.float32) - intr.cy) / intr.fy
+            mx = np.broadcast_to(u[None, :] * bi.fx + bi.cx, (v.size, u.size)).astype(np.float32, order="C")
+            my = np.broadcast_to(v[:, None] * bi.fy + bi.cy, (v.size, u.size)).astype(np.float32, order="C")
+            col = cv2.remap(bg.color, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT_101)
+            dep = cv2.remap(bg.depth_mm, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REFLECT_101)
+            dm = dep.astype(np.float32) * np.float32(0.001)
+            normals = lum = None
+            if bg.ideal:
+                normals = _normals_from_depth(dm, u, v)
+                lum = luminance(srgb_to_linear(col))
+            out = PreparedBackground(col, dm, normals, lum, bg.ideal, pad)
+            for a in (col, dm, normals, lum):
+                if a is not None:
+                    a.flags.writeable = False
+            return out
+
+        return self._cached(("background", i, intr, pad), make)
+
+
+@dataclass(frozen=True)
+class PreparedBackground:
+    """A background in the render camera, padded by `pad` px: colour (h, w, 3) uint8 sRGB, depth
+    (h, w) f32 m, and for ideal ones normals (h, w, 3) and albedo luminance (h, w) for the sensor
+    model. `cache` keeps what is derived from it per config (the dropout map)."""
+
+    color: np.ndarray
+    depth: np.ndarray
+    normals: np.ndarray | None
+    lum: np.ndarray | None
+    ideal: bool
+    pad: int = 0
+    cache: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def slice(self, rows: slice, cols: slice) -> BackgroundView:
+        return BackgroundView(self, rows, cols)
+
+
+@dataclass(frozen=True)
+class BackgroundView:
+    """The part of a PreparedBackground that a sample sees (its offset applied): views, no copies."""
+
+    parent: PreparedBackground
+    rows: slice
+    cols: slice
+
+    @property
+    def color(self) -> np.ndarray:
+        return self.parent.color[self.rows, self.cols]
+
+    @property
+    def depth(self) -> np.ndarray:
+        return self.parent.depth[self.rows, self.cols]
+
+    @property
+    def ideal(self) -> bool:
+        return self.parent.ideal
+
+    @property
+    def cache(self) -> dict:
+        return self.parent.cache
+
+
+def _normals_from_depth(z: np.ndarray, xn: np.ndarray, yn: np.ndarray) -> np.ndarray:
+    """Camera-frame unit normals of a depth map from central differences, (h, w, 3) float32;
+    0 where the depth or a neighbour is invalid. xn: (w,), yn: (h,) normalised pixel coordinates."""
+    P = np.stack([xn[None, :] * z, yn[:, None] * z, z], axis=-1)
+    du = np.zeros_like(P)
+    dv = np.zeros_like(P)
+    du[:, 1:-1] = P[:, 2:] - P[:, :-2]
+    dv[1:-1] = P[2:] - P[:-2]
+    n = np.cross(du, dv)
+    norm = np.linalg.norm(n, axis=-1, keepdims=True)
+    ok = (norm[..., 0] > 0) & (cv2.erode((z > 0).view(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+    n = np.where(ok[..., None], n / np.maximum(norm, 1e-12), 0.0)
+    n *= -np.sign((n * P).sum(-1, keepdims=True) + 1e-12)  # face the camera
+    return n.astype(np.float32)

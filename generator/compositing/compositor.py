@@ -1,0 +1,537 @@
+"""Render once, composite many: render layers -> SR300-like RGB-D samples.
+
+`composite(layers, seed=, bank=, config=)` is one stateless call: every draw comes from `seed`
+(one independent stream per stage, so switching a stage off leaves the others' draws unchanged),
+nothing is kept between calls except the bank's cache of decoded assets, so it runs the same in a
+DataLoader worker and in the offline export. Stages, in order:
+
+1. object re-texturing: object pixels take a bank texture looked up through the UV layer
+   (scale, rotation, offset, hue rotation drawn), then colour = albedo x diffuse_light +
+   glossy_color x glossy_light + emission (the recombination the render layers satisfy);
+2. skin swap: hand pixels the same way with a bank skin texture in the hand mesh's UV space;
+   forearm pixels keep their albedo scaled by the new/old mean skin colour (the forearm mesh has
+   its own UVs);
+3. background: a captured RGB-D background from the bank, shifted by a random (u, v) offset in
+   [-100, 100] px (at 640x480; the paper's table), composited per pixel: nearer wins;
+4. the SR300 depth model (`generator.sensor.sr300`) on the composite depth;
+5. the colour camera (`generator.sensor.color`): exposure, white balance, blur, the colour
+   camera's own view (warped), noise, and the colormap `color_on_depth` from the sensor depth.
+
+`chroma_export` writes the raw render the way SynthHands ships it: background RGB (14, 255, 14).
+Layer conventions (the render job's contract): `generator.dataset.layers`; UV (0, 0) is the bottom-left
+corner of a texture image (Blender's convention).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from generator.compositing.bank import AugmentationBank
+from generator.config import to_dict
+from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig
+from generator.dataset.colorspace import linear_to_srgb, luminance
+from generator.dataset.layers import CHROMA_RGB, MASK_BACKGROUND, LayerError, label_map, validate_layers
+from generator.dataset.seeds import CompositeStage, composite_streams
+from generator.sensor.color import (
+    ColorCameraConfig,
+    add_noise,
+    camera_lut,
+    expose,
+    register_in_depth_view,
+    register_to_depth,
+    sample_color_params,
+    warp_to_color_view,
+)
+from generator.sensor.sr300 import (
+    SR300Config,
+    dropout_probability,
+    grazing_keep,
+    native_to_mm,
+    simulate_depth,
+)
+
+_APPEARANCE = ("combined", "albedo", "diffuse_light", "glossy_color", "glossy_light", "emission", "uv")
+_APPEARANCE += ("mask_hand", "mask_forearm", "mask_object")
+
+
+# ---------------------------------------------------------------- config
+
+
+@dataclass
+class ObjectTextureConfig:
+    """Object re-texturing through the UV layer."""
+
+    enabled: bool = True
+    """Re-texture object pixels when the bank has textures."""
+    scale: tuple[float, float] = field(default=(0.5, 3.0), metadata=dict(min=0.01, max=100.0))
+    """Texture repeats per UV unit, log-uniform in this range."""
+    rotation_deg: float = field(default=180.0, metadata=dict(min=0.0, max=180.0))
+    """Texture rotation, uniform in [-r, r]."""
+    hue_deg: float = field(default=180.0, metadata=dict(min=0.0, max=180.0))
+    """Hue rotation about the grey axis, uniform in [-h, h]."""
+    random_offset: bool = True
+    """Shift the texture by a uniform random fraction of a tile in u and v."""
+
+    def __post_init__(self):
+        if self.scale[1] < self.scale[0]:
+            raise ValueError(f"scale: upper bound {self.scale[1]} below lower bound {self.scale[0]}")
+
+
+@dataclass
+class SkinConfig:
+    """Skin tone swap on hand pixels."""
+
+    enabled: bool = True
+    """Swap the skin when the bank has skin textures."""
+
+
+@dataclass
+class BackgroundConfig:
+    """Captured RGB-D backgrounds."""
+
+    enabled: bool = True
+    """Replace the render's background when the bank has backgrounds."""
+    offset_px: int = field(default=100, metadata=dict(min=0, max=320))
+    """Largest (u, v) shift, 640-pixel units, uniform integer in [-offset, offset] (paper: 100)."""
+
+
+@dataclass
+class CompositeConfig:
+    """Everything `composite` draws from; a section of data set and training configs."""
+
+    object_texture: ObjectTextureConfig = field(default_factory=ObjectTextureConfig)
+    skin: SkinConfig = field(default_factory=SkinConfig)
+    background: BackgroundConfig = field(default_factory=BackgroundConfig)
+    sensor: SR300Config = field(default_factory=SR300Config)
+    color: ColorCameraConfig = field(default_factory=ColorCameraConfig)
+
+
+# ---------------------------------------------------------------- stages
+
+
+def hue_matrix(deg: float) -> np.ndarray:
+    """(3, 3) float32 rotation of linear RGB about the grey axis by `deg` degrees."""
+    a = math.radians(deg)
+    c, s = math.cos(a), math.sin(a)
+    k = np.array([[0, -1, 1], [1, 0, -1], [-1, 1, 0]], np.float64) / math.sqrt(3)
+    return (c * np.eye(3) + (1 - c) / 3 * np.ones((3, 3)) + s * k).astype(np.float32)
+
+
+def _bbox(mask: np.ndarray) -> tuple[slice, slice] | None:
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
+
+
+def sample_texture(
+    uv: np.ndarray,
+    texture: np.ndarray,
+    *,
+    scale: float = 1.0,
+    rotation_deg: float = 0.0,
+    offset: tuple[float, float] = (0.0, 0.0),
+    tile: bool = True,
+) -> np.ndarray:
+    """Texture lookup through UVs: (h, w, 2) uv -> (h, w, 3) float32 (bilinear).
+
+    The UV is scaled, rotated about (0, 0) and offset; (0, 0) is the texture's bottom-left corner.
+    `tile` wraps around (tileable object textures), otherwise the border is mirrored (skin atlases).
+    """
+    th, tw = texture.shape[:2]
+    c, s = math.cos(math.radians(rotation_deg)), math.sin(math.radians(rotation_deg))
+    u, v = uv[..., 0], uv[..., 1]
+    uu = (np.float32(scale * c) * u - np.float32(scale * s) * v) + np.float32(offset[0])
+    vv = (np.float32(scale * s) * u + np.float32(scale * c) * v) + np.float32(offset[1])
+    mx = uu * np.float32(tw) - np.float32(0.5)
+    my = (np.float32(1.0) - vv) * np.float32(th) - np.float32(0.5)
+    if tile:
+        mx = np.mod(mx, np.float32(tw))
+        my = np.mod(my, np.float32(th))
+        border = cv2.BORDER_WRAP
+    else:
+        border = cv2.BORDER_REFLECT_101
+    return cv2.remap(texture, mx, my, cv2.INTER_LINEAR, borderMode=border)
+
+
+def reshade(L: dict, region: tuple[slice, slice], albedo: np.ndarray) -> np.ndarray:
+    """colour = albedo x diffuse_light + glossy_color x glossy_light + emission on a crop, f32.
+
+    L may hold "glossy_emission" (glossy_color x glossy_light + emission, which no augmentation
+    changes: `_glossy_emission` caches it per render)."""
+    out = albedo * L["diffuse_light"][region]
+    if "glossy_emission" in L:
+        out += L["glossy_emission"][region]
+        return out
+    out += L["glossy_color"][region] * L["glossy_light"][region]
+    out += L["emission"][region]
+    return out
+
+
+def _glossy_emission(L: dict) -> np.ndarray:
+    """glossy_color x glossy_light + emission, (H, W, 3) f32; cached on `Layers`."""
+    cache = getattr(L, "cache", None)
+    if cache is not None and "glossy_emission" in cache:
+        return cache["glossy_emission"]
+    g = L["glossy_color"] * L["glossy_light"]
+    g += L["emission"]
+    if cache is not None:
+        g.flags.writeable = False
+        cache["glossy_emission"] = g
+    return g
+
+
+def _apply_region(color, lum, mask, region, albedo, L, rendered):
+    m = mask[region] & rendered[region]
+    np.copyto(color[region], reshade(L, region, albedo), where=m[..., None])
+    np.copyto(lum[region], luminance(albedo), where=m)
+
+
+def _retexture_object(L, color, lum, rng, bank, cfg: ObjectTextureConfig, rendered):
+    if not cfg.enabled or not bank.textures:
+        return None
+    p = dict(
+        texture=int(rng.integers(len(bank.textures))),
+        scale=float(math.exp(rng.uniform(math.log(cfg.scale[0]), math.log(cfg.scale[1])))),
+        rotation_deg=float(rng.uniform(-cfg.rotation_deg, cfg.rotation_deg)),
+        offset=[float(x) for x in rng.random(2)] if cfg.random_offset else [0.0, 0.0],
+        hue_deg=float(rng.uniform(-cfg.hue_deg, cfg.hue_deg)),
+    )
+    region = _bbox(L["mask_object"])
+    if region is None:
+        return p
+    tex = sample_texture(
+        L["uv"][region], bank.texture(p["texture"]), scale=p["scale"], rotation_deg=p["rotation_deg"],
+        offset=p["offset"],
+    )  # fmt: skip
+    if p["hue_deg"]:
+        tex = cv2.transform(tex, hue_matrix(p["hue_deg"]))
+        np.maximum(tex, 0, out=tex)
+    _apply_region(color, lum, L["mask_object"], region, tex, L, rendered)
+    return p
+
+
+def _masked_mean(img: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Per-channel mean of (h, w, 3) `img` over bool `mask`, (3,) float64."""
+    return np.array(cv2.mean(img, mask=mask.view(np.uint8))[:3])
+
+
+def _swap_skin(L, color, lum, rng, bank, cfg: SkinConfig, rendered):
+    if not cfg.enabled or not bank.skins:
+        return None
+    p = dict(skin=int(rng.integers(len(bank.skins))))
+    skin = bank.skin(p["skin"])
+    hand = _bbox(L["mask_hand"])
+    if hand is not None:
+        tex = sample_texture(L["uv"][hand], skin, tile=False)
+        m = L["mask_hand"][hand]
+        new_mean = _masked_mean(tex, m)
+        old_mean = _masked_mean(L["albedo"][hand], m)
+        _apply_region(color, lum, L["mask_hand"], hand, tex, L, rendered)
+    else:
+        new_mean = skin.reshape(-1, 3).mean(axis=0)
+        old_mean = None
+    arm = _bbox(L["mask_forearm"])
+    if arm is not None:
+        alb = L["albedo"][arm]
+        if old_mean is None:
+            old_mean = _masked_mean(alb, L["mask_forearm"][arm])
+        ratio = (new_mean / np.maximum(old_mean, 1e-4)).astype(np.float32)
+        _apply_region(color, lum, L["mask_forearm"], arm, alb * ratio, L, rendered)
+    return p
+
+
+def _background(L, rng, bank, cfg: BackgroundConfig, intr: Intrinsics):
+    """Sampled background: (params, PreparedBackground sliced to the render's (H, W)) or (None, None)."""
+    if not cfg.enabled or not bank.backgrounds:
+        return None, None
+    h, w = L["depth"].shape
+    du, dv = (int(x) for x in rng.integers(-cfg.offset_px, cfg.offset_px + 1, size=2))
+    p = dict(background=int(rng.integers(len(bank.backgrounds))), offset_px=[du, dv])
+    scale = w / NATIVE_WIDTH
+    pad = int(math.ceil(cfg.offset_px * scale))
+    su, sv = round(du * scale), round(dv * scale)
+    bg = bank.background(p["background"], intr, pad)
+    p["simulated"] = bool(bg.ideal)
+    # content moves by (+su, +sv): out[v, u] = bg[v - sv, u - su]
+    return p, bg.slice(slice(pad - sv, pad - sv + h), slice(pad - su, pad - su + w))
+
+
+def _ideal_background_dropout(bg, L, lum, rendered, intr: Intrinsics, cfg: SR300Config, box) -> np.ndarray:
+    """Grazing / dark dropout probability over a rendered background (cached per background and
+    config, in its own padded pixels, then sliced) with the render's in the rendered pixels' box
+    `box` (the render's grazing term cached per render and config)."""
+    key = _config_key(cfg)
+    if key not in bg.cache:
+        full = bg.parent
+        pad_intr = Intrinsics(
+            intr.fx, intr.fy, intr.cx + full.pad, intr.cy + full.pad, full.depth.shape[1], full.depth.shape[0]
+        )
+        pmap = dropout_probability(pad_intr, cfg, full.normals, full.lum, chance=False)
+        pmap.flags.writeable = False
+        bg.cache[key] = pmap
+    p = bg.cache[key][bg.rows, bg.cols].copy()
+    if box is not None:
+        crop = Intrinsics(intr.fx, intr.fy, intr.cx - box[1].start, intr.cy - box[0].start,
+                          box[1].stop - box[1].start, box[0].stop - box[0].start)  # fmt: skip
+        graze = _render_grazing(L, intr, cfg, key)[box]
+        pr = dropout_probability(crop, cfg, None, lum[box], chance=False, grazing=graze)
+        np.copyto(p[box], pr, where=rendered[box])
+    return p
+
+
+def _config_key(cfg) -> tuple:
+    return tuple(sorted(to_dict(cfg).items()))
+
+
+def _render_grazing(L: dict, intr: Intrinsics, cfg: SR300Config, key: tuple) -> np.ndarray:
+    """The render's grazing keep-probability (`grazing_keep`), (H, W) f32; cached on `Layers`."""
+    cache = getattr(L, "cache", None)
+    ck = ("grazing", intr, key)
+    if cache is not None and ck in cache:
+        return cache[ck]
+    g = grazing_keep(intr, cfg, L["normal"])
+    if cache is not None:
+        g.flags.writeable = False
+        cache[ck] = g
+    return g
+
+
+def z_composite(L: dict, bg_depth: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-pixel depth test of the rendered foreground against a background depth map.
+
+    Returns (depth (H, W) f32 m, label (H, W) uint8 0 bg / 1 hand / 2 forearm / 3 object,
+    rendered (H, W) bool: pixels whose value comes from the render). Masks should be disjoint;
+    where they overlap the later label (object) wins. bg_depth None keeps the render's background.
+    """
+    d = L["depth"]
+    label0, fg0 = _render_labels(L)
+    if bg_depth is None:
+        return d, label0.copy(), d > 0
+    # outside the render's foreground box the background wins everywhere: test inside it only
+    depth = np.array(bg_depth, dtype=np.float32, copy=True)
+    label = np.zeros(d.shape, np.uint8)
+    fg = np.zeros(d.shape, bool)
+    box = _render_box(L, fg0)
+    if box is not None:
+        bgb, db = bg_depth[box], d[box]
+        fgb = fg0[box] & ~((bgb > 0) & (bgb < db))  # a nearer background surface hides the render
+        fg[box] = fgb
+        np.copyto(depth[box], db, where=fgb)
+        np.copyto(label[box], label0[box], where=fgb)
+    return depth, label, fg
+
+
+def _render_box(L: dict, fg0: np.ndarray) -> tuple[slice, slice] | None:
+    """Bounding box of the render's foreground; cached on `Layers`."""
+    cache = getattr(L, "cache", None)
+    if cache is not None and "fg_box" in cache:
+        return cache["fg_box"]
+    box = _bbox(fg0)
+    if cache is not None:
+        cache["fg_box"] = box
+    return box
+
+
+def _render_labels(L: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The render's own label map and foreground (label > 0 with depth); cached on `Layers`."""
+    cache = getattr(L, "cache", None)
+    if cache is not None and "labels" in cache:
+        return cache["labels"]
+    d = L["depth"]
+    label = label_map(L)
+    out = (label, (label > 0) & (d > 0))
+    if cache is not None:
+        cache["labels"] = out
+    return out
+
+
+class _Clock:
+    """Adds each stage's seconds to `out` (a dict) when one is given; else does nothing."""
+
+    def __init__(self, out: dict | None):
+        self.out = out
+        self.t = time.perf_counter() if out is not None else 0.0
+
+    def lap(self, name: str) -> None:
+        if self.out is not None:
+            now = time.perf_counter()
+            self.out[name] = self.out.get(name, 0.0) + now - self.t
+            self.t = now
+
+
+def composite(
+    layers: dict,
+    *,
+    seed: int,
+    bank: AugmentationBank,
+    config: CompositeConfig | None = None,
+    rig: Rig | None = None,
+    timings: dict | None = None,
+) -> dict:
+    """One augmented SR300 sample from one set of render layers.
+
+    layers: `generator.dataset.layers` (the render camera is the depth camera); seed: this sample's seed;
+    rig: cameras (default: the published SR300 rig at the layers' size); timings: a dict that
+    collects seconds per stage (for the benchmark).
+    Returns dict: color (Hc, Wc, 3) uint8 colour camera view (warped from the depth view; None
+    with `color.color_view: false`);
+    color_on_depth (H, W, 3) uint8 colormap (black where the sensor has no depth);
+    color_depth_view (H, W, 3) uint8 the augmented colour in the depth camera's own pixels before
+    the colour camera's geometry and noise (an ideal, artefact-free registration);
+    depth (H, W) uint16 mm (0 invalid); depth_m (H, W) float32 m (native 1/8 mm steps);
+    mask (H, W) uint8 (0 background, 1 hand, 2 forearm, 3 object); params (plain data: every draw).
+    """
+    clock = _Clock(timings)
+    config = config or CompositeConfig()
+    L = validate_layers(layers)
+    h, w = L["depth"].shape
+    rig = rig or Rig.sr300(w, h)
+    if (rig.depth.width, rig.depth.height) != (w, h):
+        raise LayerError(
+            f"layers are {w}x{h} but the rig's depth camera is {rig.depth.width}x{rig.depth.height}"
+        )
+    r = composite_streams(seed)
+    params: dict = {"seed": int(seed)}
+    clock.lap("setup")  # validation (skipped for Layers), rig, seed streams
+
+    params["background"], bg = _background(
+        L, r[CompositeStage.BACKGROUND], bank, config.background, rig.depth
+    )
+    bg_srgb = None if bg is None else bg.color
+    depth_true, label, rendered = z_composite(L, None if bg is None else bg.depth)
+    clock.lap("background")
+
+    # appearance work is confined to the rendered pixels' box (all of it without a background)
+    box = (slice(None), slice(None)) if bg_srgb is None else _bbox(rendered)
+    lum = np.zeros((h, w), np.float32)
+    if box is None:  # the background hides every rendered pixel
+        view = bg_srgb.copy()
+        params["object_texture"] = params["skin"] = None
+    else:
+        Lb = {k: L[k][box] for k in _APPEARANCE}
+        Lb["glossy_emission"] = _glossy_emission(L)[box]
+        rb = rendered[box]
+        color_b = Lb["combined"].copy()
+        lum_b = luminance(Lb["albedo"])
+        params["object_texture"] = _retexture_object(
+            Lb, color_b, lum_b, r[CompositeStage.OBJECT], bank, config.object_texture, rb
+        )
+        params["skin"] = _swap_skin(Lb, color_b, lum_b, r[CompositeStage.SKIN], bank, config.skin, rb)
+        lum[box] = lum_b
+        if bg_srgb is None:
+            view = linear_to_srgb(color_b)
+        else:  # the captured background is sRGB already: encode the rendered pixels only
+            view = bg_srgb.copy()
+            np.copyto(view[box], linear_to_srgb(color_b), where=rb[..., None])
+    clock.lap("retexture")
+
+    if bg is not None and bg.ideal:  # a rendered background: the sensor sees it like the render
+        p = _ideal_background_dropout(bg, L, lum, rendered, rig.depth, config.sensor, box)
+        native, params["sensor"] = simulate_depth(
+            depth_true, intr=rig.depth, rng=r[CompositeStage.SENSOR], config=config.sensor, dropout_p=p
+        )
+    else:
+        native, params["sensor"] = simulate_depth(
+            depth_true, intr=rig.depth, rng=r[CompositeStage.SENSOR], config=config.sensor,
+            normals=L["normal"], albedo_lum=lum, noise_mask=rendered,
+            grazing=_render_grazing(L, rig.depth, config.sensor, _config_key(config.sensor)),
+        )  # fmt: skip
+    depth_m = np.multiply(native, np.float32(config.sensor.depth_unit_m), dtype=np.float32)
+    clock.lap("sensor_depth")
+
+    cp = sample_color_params(r[CompositeStage.COLOR], config.color, w)
+    params["color"] = cp
+    view = expose(view, cp)
+    clock.lap("color_exposure")
+    if not config.color.color_view:
+        color = None
+        color_on_depth = register_in_depth_view(
+            view, depth_m, depth_true, rig, noise_sigma=cp["noise_sigma"], rng=r[CompositeStage.COLOR],
+            shift_px=tuple(cp["misregistration_px"]), occlusion_test=config.color.occlusion_test,
+        )  # fmt: skip
+        clock.lap("colormap")
+    else:
+        color, zc, (hv, hu, sv, su), _ = warp_to_color_view(view, depth_true, rig)
+        if bg_srgb is not None and hv.size:  # disocclusions: what lies behind the render is known
+            color[hv, hu] = cv2.LUT(bg_srgb[sv, su][None], camera_lut(cp))[0]
+        clock.lap("color_view")
+        color = add_noise(color, cp["noise_sigma"], r[CompositeStage.COLOR])
+        clock.lap("color_noise")
+        color_on_depth = register_to_depth(
+            color, zc, depth_m, rig, shift_px=tuple(cp["misregistration_px"]),
+            occlusion_test=config.color.occlusion_test, occlusion_tol_m=config.color.occlusion_tol_m,
+        )  # fmt: skip
+    out = dict(
+        color=color,
+        color_on_depth=color_on_depth,
+        color_depth_view=view,
+        depth=native_to_mm(native, config.sensor),
+        depth_m=depth_m,
+        mask=label,
+        params=params,
+    )
+    clock.lap("colormap")
+    return out
+
+
+def chroma_export(
+    layers: dict, *, seed: int, config: CompositeConfig | None = None, rig: Rig | None = None
+) -> dict:
+    """The raw render as SynthHands ships it, for users who bring their own augmentation.
+
+    color_on_depth: the render in the depth view, background exactly RGB (14, 255, 14); color: the
+    same warped into the colour camera (background and disocclusions chroma); depth: the
+    foreground's depth through the sensor model (config.sensor; background 0), uint16 mm; mask.
+    No texture, skin, background or colour-camera augmentation.
+    """
+    config = config or CompositeConfig()
+    L = validate_layers(layers)
+    h, w = L["depth"].shape
+    rig = rig or Rig.sr300(w, h)
+    _, label, _ = z_composite(L, None)
+    fg = (label > 0) & (L["depth"] > 0)
+    label[~fg] = MASK_BACKGROUND
+    view = linear_to_srgb(L["combined"])
+    view[~fg] = CHROMA_RGB
+    depth_fg = np.where(fg, L["depth"], np.float32(0))
+    rng = composite_streams(seed)[CompositeStage.SENSOR]
+    native, _ = simulate_depth(
+        depth_fg, intr=rig.depth, rng=rng, config=config.sensor, normals=L["normal"],
+        albedo_lum=luminance(L["albedo"]), noise_mask=fg,
+    )  # fmt: skip
+    chroma = np.empty_like(view)
+    chroma[:] = CHROMA_RGB
+    color = warp_to_color_view(view, depth_fg, rig, fill=chroma)[0]
+    return dict(
+        color=color,
+        color_on_depth=view,
+        depth=native_to_mm(native, config.sensor),
+        depth_m=np.multiply(native, np.float32(config.sensor.depth_unit_m), dtype=np.float32),
+        mask=label,
+    )
+
+
+def params_json(params: dict) -> str:
+    """The sampled parameters as the annotation json text."""
+    return json.dumps(params, sort_keys=True)
+
+
+__all__ = [
+    "BackgroundConfig",
+    "CompositeConfig",
+    "ObjectTextureConfig",
+    "SkinConfig",
+    "chroma_export",
+    "composite",
+    "hue_matrix",
+    "sample_texture",
+    "z_composite",
+]

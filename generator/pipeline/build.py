@@ -1,0 +1,240 @@
+"""`synthhands build CONFIG --out DIR`: build a data set from a config into shards.
+
+    synthhands build configs/demo.yaml --out data/demo
+    synthhands build configs/synthhands.yaml --out /scratch/sh --executor slurm --workers 200
+    synthhands build configs/small.yaml --out data/small --shard 3/8      # this machine's part
+
+Per scene: seeded sampling -> motion -> scene spec -> Blender render job (a subprocess) ->
+compositor and SR300 model (`composites_per_render` samples per render) -> shard writer. Shards
+are independent tasks; a build that is stopped (even with kill -9) and started again with the same
+command finishes the missing shards and gives the same shards as an uninterrupted build.
+`--shard I/N` builds only the shards whose index is I modulo N (so N machines can share a build);
+the manifest lists what is finished and says whether the build is complete.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+from generator.config import ConfigError, load_config, merge, parse_override, to_dict
+from generator.pipeline import runner
+from generator.pipeline.config import BuildConfig
+
+BUILD_JSON = "build.json"
+NEEDED_KINDS = ("hand", "skin", "texture", "hdri", "background")
+
+
+def _parse_shard(text: str | None) -> tuple[int, int]:
+    if text is None:
+        return 0, 1
+    try:
+        i, n = (int(v) for v in text.split("/"))
+    except ValueError:
+        raise ConfigError(f"--shard: expected I/N (for example 0/4), got {text!r}") from None
+    if n < 1 or not 0 <= i < n:
+        raise ConfigError(f"--shard: need 0 <= I < N, got {text!r}")
+    return i, n
+
+
+def _versions() -> dict:
+    out = {}
+    for name in ("synthhands", "bpy", "numpy", "opencv-python-headless", "OpenEXR", "trimesh", "webdataset"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    out["python"] = sys.version.split()[0]
+    return out
+
+
+def prepare_assets(
+    cache_dir: str | None,
+    build_missing: bool,
+    need_backgrounds: bool = True,
+    backgrounds="default",
+    log=print,
+):
+    """Asset catalogue and paths for a build; builds missing assets first (unless told not to)."""
+    from generator.assets import AssetStore
+    from generator.assets.objects import OBJECT_FAMILIES
+
+    store = AssetStore(
+        cache_dir=cache_dir, backgrounds=int(backgrounds) if backgrounds.isdigit() else backgrounds
+    )
+    ids = [i for kind in NEEDED_KINDS for i in store.ids(kind)]
+    missing = store.missing(ids)
+    if missing:
+        if not build_missing:
+            raise ConfigError(
+                f"{len(missing)} assets are not built (e.g. {missing[0]}); run `synthhands assets build`"
+            )
+        log(f"building {len(missing)} missing assets into {store.cache_dir} ...")
+        store.build(missing)
+    catalogue = {kind: sorted(store.ids(kind)) for kind in NEEDED_KINDS}
+    catalogue["object_family"] = sorted(OBJECT_FAMILIES)
+    paths = {i: str(store.path(i)) for i in ids}
+    for kind in ("skin", "texture", "hdri") + (("background",) if need_backgrounds else ()):
+        if not catalogue[kind]:
+            raise ConfigError(f"the asset set has no {kind} assets (see `synthhands assets list`)")
+    return catalogue, paths
+
+
+def check_build_dir(out: Path, resolved: dict) -> None:
+    """Refuse to mix two different builds in one folder; record the config of a new one."""
+    from generator.dataset.shards import write_json_atomic
+
+    record = out / BUILD_JSON
+    if record.exists():
+        import json
+
+        try:
+            previous = json.loads(record.read_text())["config"]
+        except (ValueError, KeyError) as err:
+            raise ConfigError(
+                f"{record}: unreadable build record ({err}); remove it or use a new --out"
+            ) from err
+        if previous != resolved:
+            changed = sorted(k for k in set(previous) | set(resolved) if previous.get(k) != resolved.get(k))
+            raise ConfigError(
+                f"{out} holds a build of a different config (differs in: {', '.join(changed)}); "
+                "use a new --out folder or the same config to resume"
+            )
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(record, {"config": resolved, "versions": _versions()}, indent=1)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="synthhands build", description=__doc__.split("\n\n")[0])
+    parser.add_argument("config", help="build config YAML (configs/demo.yaml, small.yaml, synthhands.yaml)")
+    parser.add_argument("--out", required=True, help="data set folder (created; resumed if it exists)")
+    parser.add_argument("--shard", help="I/N: build only the shards with index = I mod N")
+    parser.add_argument("--executor", choices=("local", "ray", "slurm"), default="local")
+    parser.add_argument("--workers", type=int, default=1, help="shard tasks at a time (default 1)")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config value"
+    )
+    parser.add_argument("--assets-cache", help="asset cache folder (default $SYNTHHANDS_CACHE or ~/.cache)")
+    parser.add_argument(
+        "--no-assets-build", action="store_true", help="fail instead of building missing assets"
+    )
+    parser.add_argument("--slurm-partition", help="Slurm partition (executor slurm)")
+    args = parser.parse_args(argv)
+    try:
+        overrides: dict = {}
+        for item in args.set:
+            overrides = merge(overrides, parse_override(item))
+        config = load_config(args.config, BuildConfig, overrides)
+        part, parts = _parse_shard(args.shard)
+        if args.workers < 1:
+            raise ConfigError(f"--workers: must be >= 1, got {args.workers}")
+        out = Path(args.out)
+        resolved = to_dict(config)
+        check_build_dir(out, resolved)
+        catalogue, paths = prepare_assets(
+            args.assets_cache,
+            not args.no_assets_build,
+            need_backgrounds=config.composite.background.enabled,
+            backgrounds=config.backgrounds,
+        )
+    except ConfigError as err:
+        print(f"synthhands build: {err}", file=sys.stderr)
+        return 2
+    return run_build(config, resolved, out, catalogue, paths, part, parts, args)
+
+
+def run_build(config, resolved, out: Path, catalogue, paths, part, parts, args) -> int:
+    from tqdm import tqdm
+
+    from generator.dataset.shards import (
+        RAW_DIR,
+        SHARDS_DIR,
+        completed_shards,
+        remove_partials,
+        write_manifest,
+    )
+    from generator.pipeline.executors import TaskFailed, run_tasks
+
+    ctx = runner.BuildContext(
+        config=resolved,
+        out_dir=str(out),
+        catalogue=catalogue,
+        asset_paths=paths,
+        # local workers share this machine's cores; cluster tasks use their node's (0 = Blender's default)
+        render_threads=max(1, (os.cpu_count() or 1) // args.workers) if args.executor == "local" else 0,
+    )
+    mine = [i for i in range(config.num_shards) if i % parts == part]
+    for sub in (SHARDS_DIR, RAW_DIR):  # only this run's shards: other --shard jobs may be writing theirs
+        remove_partials(out / sub, names=[runner.shard_name(i) for i in mine])
+    done = completed_shards(out / SHARDS_DIR)
+    todo = [i for i in mine if runner.shard_name(i) not in done]
+    # longest first: object scenes (grasp planning, more geometry) take longer, and starting them
+    # first keeps all workers busy to the end (the shards' contents do not depend on the order)
+    todo.sort(key=lambda i: (-sum(config.group_of(s).with_object for s in config.shard_scenes(i)), i))
+    per_shard = config.scenes_per_shard * config.samples_per_scene
+    print(
+        f"{config.name}: {config.total_scenes} scenes, {config.num_shards} shards; "
+        f"this run: {len(mine)} shards, {len(mine) - len(todo)} already done, {len(todo)} to build"
+    )
+    start = time.time()
+    bar = tqdm(total=len(todo) * per_shard, unit="sample", dynamic_ncols=True, disable=None)
+
+    def on_done(task, sidecar):
+        bar.update(sidecar["samples"])
+        bar.set_postfix_str(runner.shard_name(task))
+
+    failed = None
+    try:
+        run_tasks(
+            functools.partial(runner.build_shard, ctx),
+            todo,
+            executor=args.executor,
+            workers=args.workers,
+            retries=config.retries,
+            log_for=lambda t: str(out / "logs" / f"{runner.shard_name(t)}.log"),
+            on_done=on_done,
+            slurm_folder=out / "submitit",
+            slurm_parameters={"slurm_partition": args.slurm_partition} if args.slurm_partition else None,
+        )
+    except TaskFailed as err:
+        failed = err
+    finally:
+        bar.close()
+    names = [runner.shard_name(i) for i in range(config.num_shards)]
+    versions = _versions()
+    # "complete" is decided under the manifest's lock, from the shards it lists: concurrent
+    # `--shard I/N` jobs that finish together never write a manifest that drops another's shards
+    manifest = write_manifest(
+        out,
+        config=resolved,
+        seed=config.seed,
+        extra=lambda done: {
+            "complete": all(n in done for n in names),
+            "versions": versions,
+            "shards_expected": config.num_shards,
+        },
+    )
+    finished = completed_shards(out / SHARDS_DIR)
+    complete = manifest["complete"]
+    elapsed = time.time() - start
+    built = sum(finished[runner.shard_name(i)]["samples"] for i in todo if runner.shard_name(i) in finished)
+    rate = built / elapsed if elapsed > 0 else 0.0
+    print(
+        f"{manifest['samples']} samples in {len(finished)}/{config.num_shards} shards "
+        f"({'complete' if complete else 'incomplete'}); this run built {built} samples in {elapsed:.0f} s "
+        f"({rate:.2f} samples/s) -> {out}"
+    )
+    if failed is not None:
+        print(f"synthhands build: {failed}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,155 @@
+"""The data set build config: what `synthhands build CONFIG` and `make dataset` make.
+
+A build is a list of scenes. Each scene is one hand (sex, side, shape, skin) moving for a while,
+with or without an object, seen by the egocentric cameras, rendered once and composited
+`composites_per_render` times. Scenes come in groups (for example female hands with objects);
+every scene's parameters are drawn from its own seed, derived from the build seed and the scene's
+index, so any scene or shard can be rebuilt alone with the same bytes (DESIGN.md 5).
+
+Shards hold whole scenes (`scenes_per_shard`), so each shard is an independent task for an
+executor and a killed build resumes shard by shard.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from generator.compositing.compositor import CompositeConfig
+from generator.config import ConfigError
+from generator.scene.cameras import CAMERA_NAMES
+
+
+@dataclass
+class SceneGroup:
+    """A group of scenes that share a hand sex and the presence of an object."""
+
+    sex: str = field(default="female", metadata=dict(choices=("female", "male")))
+    with_object: bool = False
+    """Whether the hand holds (grasps and manipulates) an object."""
+    scenes: int = field(default=1, metadata=dict(min=0, max=10_000_000))
+    """Number of scenes in this group."""
+
+
+@dataclass
+class RenderSettings:
+    """How every scene is rendered (see generator/scene_spec.py for the presets)."""
+
+    resolution: list[int] = field(default_factory=lambda: [320, 240])
+    """Render size [width, height] in pixels (the SR300 depth camera, scaled)."""
+    preset: str = field(default="draft", metadata=dict(choices=("draft", "standard", "high")))
+    samples: int = field(default=0, metadata=dict(min=0, max=65536))
+    """Cycles samples per pixel; 0 = the preset's."""
+    device: str = field(default="auto", metadata=dict(choices=("auto", "cpu", "gpu")))
+    threads: int = field(default=0, metadata=dict(min=0, max=1024))
+    """Cycles render threads per job; 0 = the cores divided among the local workers."""
+
+    def __post_init__(self):
+        if len(self.resolution) != 2 or not all(16 <= v <= 4096 for v in self.resolution):
+            raise ConfigError(
+                f"render.resolution: expected [width, height] in 16..4096, got {self.resolution}"
+            )
+
+
+@dataclass
+class SceneSampling:
+    """Ranges the per-scene parameters are drawn from (the paper's appendix table)."""
+
+    sides: list[str] = field(default_factory=lambda: ["left"])
+    """Hand sides to draw from; SynthHands has left hands only."""
+    shape_scale: list[float] = field(default_factory=lambda: [0.8, 1.2])
+    """Per-axis shape scale range (the paper's beta)."""
+    object_families: list[str] = field(default_factory=list)
+    """Object families to draw from; empty = all of generator.assets.objects."""
+    hdri_strength: list[float] = field(default_factory=lambda: [0.6, 1.6])
+    """Range of the HDRI's strength."""
+    object_texture_for_render: bool = True
+    """Render objects with a sampled texture (else their plain albedo, to be re-textured later)."""
+
+    def __post_init__(self):
+        for side in self.sides:
+            if side not in ("left", "right"):
+                raise ConfigError(f"sampling.sides: {side!r} is not 'left' or 'right'")
+        if not self.sides:
+            raise ConfigError("sampling.sides: needs at least one side")
+        for name in ("shape_scale", "hdri_strength"):
+            lo_hi = getattr(self, name)
+            if len(lo_hi) != 2 or not 0 < lo_hi[0] <= lo_hi[1]:
+                raise ConfigError(f"sampling.{name}: expected [low, high] with 0 < low <= high, got {lo_hi}")
+
+
+@dataclass
+class BuildConfig:
+    """A data set build."""
+
+    name: str = "dataset"
+    seed: int = field(default=0, metadata=dict(min=0, max=2**63 - 1))
+    """The build seed; every scene's seed derives from it and the scene index."""
+    groups: list[SceneGroup] = field(default_factory=lambda: [SceneGroup()])
+    """The scene groups, in order (scene indices run through the groups)."""
+    frames_per_scene: int = field(default=4, metadata=dict(min=1, max=100_000))
+    """Rendered frames per scene."""
+    frame_step: int = field(default=5, metadata=dict(min=1, max=1000))
+    """Motion frames (30 Hz) between rendered frames; SynthHands sampled every 5th frame."""
+    cameras: list[str] = field(default_factory=lambda: list(CAMERA_NAMES))
+    """Egocentric cameras to render (generator.scene.cameras.CAMERA_NAMES)."""
+    render: RenderSettings = field(default_factory=RenderSettings)
+    sampling: SceneSampling = field(default_factory=SceneSampling)
+    composite: CompositeConfig = field(default_factory=CompositeConfig)
+    """Texture, skin, background and SR300 sensor augmentation (generator/compositor.py)."""
+    composites_per_render: int = field(default=1, metadata=dict(min=1, max=1000))
+    """Training samples made from every rendered (frame, camera): different textures, skin tones,
+    backgrounds and sensor noise ("render once, composite many")."""
+    scenes_per_shard: int = field(default=1, metadata=dict(min=1, max=100_000))
+    """Scenes per shard: a shard is one independent task of the executor."""
+    raw_layers: bool = False
+    """Also write raw-layer shards (render layers + annotations) for compositing while training."""
+    keep_renders: bool = False
+    """Keep every scene's EXR layers in the build's work folder after its shard is written."""
+    backgrounds: str = "default"
+    """Size of the procedural RGB-D background bank drawn from: "default" (20), "full" (10,000)
+    or a count; user capture folders listed in the asset manifest are always included."""
+    retries: int = field(default=2, metadata=dict(min=0, max=100))
+    """How often a failed shard task is retried before the build reports it."""
+
+    def __post_init__(self):
+        unknown = [c for c in self.cameras if c not in CAMERA_NAMES]
+        if unknown or not self.cameras:
+            raise ConfigError(f"cameras: unknown {unknown} (known: {', '.join(CAMERA_NAMES)})")
+        if len(set(self.cameras)) != len(self.cameras):
+            raise ConfigError(f"cameras: listed twice in {self.cameras}")
+        if self.total_scenes == 0:
+            raise ConfigError("groups: the build has no scenes")
+        if self.backgrounds not in ("default", "full") and not (
+            self.backgrounds.isdigit() and int(self.backgrounds) > 0
+        ):
+            raise ConfigError(
+                f"backgrounds: expected 'default', 'full' or a positive count, got {self.backgrounds!r}"
+            )
+
+    @property
+    def total_scenes(self) -> int:
+        return sum(g.scenes for g in self.groups)
+
+    @property
+    def num_shards(self) -> int:
+        return -(-self.total_scenes // self.scenes_per_shard)
+
+    @property
+    def samples_per_scene(self) -> int:
+        return self.frames_per_scene * len(self.cameras) * self.composites_per_render
+
+    def group_of(self, scene_index: int) -> SceneGroup:
+        """The group that scene `scene_index` belongs to."""
+        start = 0
+        for group in self.groups:
+            if scene_index < start + group.scenes:
+                return group
+            start += group.scenes
+        raise IndexError(f"scene {scene_index} is beyond the build's {self.total_scenes} scenes")
+
+    def shard_scenes(self, shard_index: int) -> range:
+        """Scene indices of shard `shard_index`."""
+        if not 0 <= shard_index < self.num_shards:
+            raise IndexError(f"shard {shard_index} outside 0..{self.num_shards - 1}")
+        start = shard_index * self.scenes_per_shard
+        return range(start, min(start + self.scenes_per_shard, self.total_scenes))

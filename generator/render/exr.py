@@ -1,0 +1,123 @@
+"""Reading the render job's multilayer EXRs into numpy (what the compositor consumes), and previews.
+
+`read_layers(path)` returns exactly the layers of `generator.dataset.layers` (float32 / bool):
+Blender's no-geometry depth (about 1e10) becomes 0, normals are renormalised where edge pixels
+average them with empty background, masks come from the object-index pass (`PASS_INDEX`).
+Recombination holds to half-float precision without denoising; docs/render.md gives the denoised
+tolerance.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from generator.dataset.colorspace import encode_srgb8
+from generator.dataset.layers import LAYER_NAMES, PASS_INDEX, RGB_LAYERS, LayerError
+
+INVALID_DEPTH_ABOVE = 1e5
+"""Depth beyond this many metres is Blender's 'no geometry' value (about 1e10): becomes 0."""
+
+
+def _channels(path: Path) -> dict[str, np.ndarray]:
+    import OpenEXR
+
+    if not path.is_file():
+        raise LayerError(f"{path}: layer file not found")
+    try:
+        f = OpenEXR.File(str(path))
+        out = {}
+        for part in f.parts:
+            for name, ch in part.channels.items():
+                out[name] = np.asarray(ch.pixels)
+        return out
+    except Exception as err:  # OpenEXR raises plain exceptions for truncated files
+        raise LayerError(f"{path}: cannot read EXR: {err}") from None
+
+
+def _get(ch: dict, path: Path, name: str) -> np.ndarray:
+    for key in (name, f"{name}.V"):
+        if key in ch:
+            return ch[key].astype(np.float32)
+    xyz = [f"{name}.{c}" for c in "XYZ"]
+    if all(k in ch for k in xyz):
+        return np.stack([ch[k] for k in xyz], -1).astype(np.float32)
+    rgb = [f"{name}.{c}" for c in "RGB"]
+    if all(k in ch for k in rgb):
+        return np.stack([ch[k] for k in rgb], -1).astype(np.float32)
+    raise LayerError(f"{path}: layer {name!r} missing (have: {', '.join(sorted(ch))})")
+
+
+def read_layers(path: str | Path) -> dict[str, np.ndarray]:
+    """The layers of one (frame, camera) EXR as float32/bool arrays (keys: `LAYER_NAMES`)."""
+    path = Path(path)
+    ch = _channels(path)
+    out: dict[str, np.ndarray] = {}
+    for name in RGB_LAYERS:
+        out[name] = np.ascontiguousarray(_get(ch, path, name)[..., :3])
+    depth = _get(ch, path, "depth")
+    depth = np.where(np.isfinite(depth) & (depth < INVALID_DEPTH_ABOVE), depth, 0.0).astype(np.float32)
+    out["depth"] = depth
+    normal = _get(ch, path, "normal")[..., :3]
+    length = np.linalg.norm(normal, axis=-1, keepdims=True)
+    # edge pixels average normals with empty background: renormalise what has coverage
+    out["normal"] = np.where(length > 1e-6, normal / np.maximum(length, 1e-6), 0.0).astype(np.float32)
+    out["uv"] = np.ascontiguousarray(_get(ch, path, "uv")[..., :2])
+    index = np.rint(_get(ch, path, "index")).astype(np.int32)
+    for part, value in PASS_INDEX.items():
+        out[f"mask_{part}"] = index == value
+    out["alpha"] = _get(ch, path, "alpha")
+    # OpenImageDenoise leaks faint colour into empty pixels of the combined image; nothing is there
+    out["combined"][out["alpha"] <= 0] = 0.0
+    return {k: out[k] for k in LAYER_NAMES}
+
+
+def recombine(layers: dict[str, np.ndarray]) -> np.ndarray:
+    """albedo * diffuse_light + glossy_color * glossy_light + emission, (H, W, 3)."""
+    return (
+        layers["albedo"] * layers["diffuse_light"]
+        + layers["glossy_color"] * layers["glossy_light"]
+        + layers["emission"]
+    )
+
+
+def preview_tiles(layers: dict[str, np.ndarray], depth_range=(0.2, 1.2)) -> dict[str, np.ndarray]:
+    """8-bit RGB tiles (H, W, 3) of every layer, for contact sheets."""
+    tiles = {}
+    for name in RGB_LAYERS:
+        img = layers[name]
+        if name.endswith("_light"):  # light can exceed 1: show it at half exposure
+            img = img * 0.5
+        tiles[name] = encode_srgb8(img)
+    d = layers["depth"]
+    lo, hi = depth_range
+    g = np.where(d > 0, 1.0 - np.clip((d - lo) / (hi - lo), 0, 1), 0.0)
+    tiles["depth"] = np.rint(np.repeat(g[..., None], 3, -1) * 255).astype(np.uint8)
+    tiles["normal"] = np.rint((layers["normal"] * 0.5 + 0.5) * (layers["alpha"][..., None] > 0) * 255).astype(
+        np.uint8
+    )
+    uv = np.concatenate([layers["uv"] % 1.0, np.zeros(layers["uv"].shape[:-1] + (1,), np.float32)], -1)
+    tiles["uv"] = np.rint(uv * 255).astype(np.uint8)
+    masks = np.zeros(layers["depth"].shape + (3,), np.uint8)
+    masks[layers["mask_hand"]] = (230, 170, 140)
+    masks[layers["mask_forearm"]] = (120, 120, 255)
+    masks[layers["mask_object"]] = (255, 220, 40)
+    tiles["masks"] = masks
+    tiles["alpha"] = np.rint(np.repeat(np.clip(layers["alpha"], 0, 1)[..., None], 3, -1) * 255).astype(
+        np.uint8
+    )
+    return tiles
+
+
+def contact_sheet(
+    rows: list[dict[str, np.ndarray]], columns: list[str] | None = None, gap: int = 2
+) -> np.ndarray:
+    """Grid (rows x columns) of 8-bit tiles, (H', W', 3) uint8; every row is a dict of tiles."""
+    columns = columns or list(rows[0])
+    h, w = rows[0][columns[0]].shape[:2]
+    sheet = np.full((len(rows) * (h + gap) - gap, len(columns) * (w + gap) - gap, 3), 40, np.uint8)
+    for r, row in enumerate(rows):
+        for c, name in enumerate(columns):
+            sheet[r * (h + gap) : r * (h + gap) + h, c * (w + gap) : c * (w + gap) + w] = row[name]
+    return sheet

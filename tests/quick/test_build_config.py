@@ -1,0 +1,107 @@
+"""The build's config, scene planning, `--set`, and the refusal to mix two builds in one folder,
+without rendering anything."""
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from generator.config import ConfigError, load_config, to_dict
+from generator.dataset import seeds
+from generator.pipeline import build, plan
+from generator.pipeline.config import BuildConfig
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+CATALOGUE = {
+    "skin": ["skin/female-1", "skin/female-2", "skin/male-1", "skin/male-2"],
+    "hdri": ["hdri/city", "hdri/studio"],
+    "texture": ["texture/a", "texture/b", "texture/c"],
+    "object_family": ["ball", "can"],
+}
+
+
+@pytest.mark.parametrize("name", ["demo", "small", "synthhands"])
+def test_shipped_configs_load_and_count(name):
+    cfg = load_config(CONFIGS / f"{name}.yaml", BuildConfig)
+    groups = yaml.safe_load((CONFIGS / f"{name}.yaml").read_text())["groups"]
+    assert cfg.total_scenes == sum(g["scenes"] for g in groups)
+    assert cfg.num_shards == -(-cfg.total_scenes // cfg.scenes_per_shard)
+    assert cfg.samples_per_scene == cfg.frames_per_scene * len(cfg.cameras) * cfg.composites_per_render
+    covered = [s for i in range(cfg.num_shards) for s in cfg.shard_scenes(i)]
+    assert covered == list(range(cfg.total_scenes))  # every scene in exactly one shard, in order
+
+
+def test_bad_keys_and_values_name_file_and_key(tmp_path):
+    data = yaml.safe_load((CONFIGS / "demo.yaml").read_text())
+    data["groups"][1]["with_objekt"] = True
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"bad.yaml.*groups\[1\]\.with_objekt"):
+        load_config(bad, BuildConfig)
+    with pytest.raises(ConfigError, match="render.preset"):
+        load_config(CONFIGS / "demo.yaml", BuildConfig, {"render": {"preset": "ultra"}})
+    with pytest.raises(ConfigError, match="cameras"):
+        load_config(CONFIGS / "demo.yaml", BuildConfig, {"cameras": ["ceiling"]})
+
+
+def test_group_of_and_shard_scenes_follow_the_groups():
+    cfg = load_config(CONFIGS / "small.yaml", BuildConfig)
+    assert [cfg.group_of(i).with_object for i in (0, 5, 6, 11, 12)] == [False, False, True, True, False]
+    assert [cfg.group_of(i).sex for i in (0, 11, 12, 23)] == ["female", "female", "male", "male"]
+    with pytest.raises(IndexError):
+        cfg.group_of(24)
+    assert list(cfg.shard_scenes(11)) == [22, 23]
+
+
+def test_plans_are_seeded_per_scene_and_independent_of_listing_order():
+    cfg = load_config(CONFIGS / "small.yaml", BuildConfig)
+    a = [plan.plan_scene(cfg, i, CATALOGUE).to_json() for i in range(cfg.total_scenes)]
+    shuffled = {k: list(reversed(v)) for k, v in CATALOGUE.items()}
+    # the build sorts the catalogue before planning: any listing order gives the same scenes
+    sorted_again = {k: sorted(v) for k, v in shuffled.items()}
+    b = [plan.plan_scene(cfg, i, sorted_again).to_json() for i in range(cfg.total_scenes)]
+    assert a == b
+    assert len(set(a)) == len(a)
+    p12 = plan.plan_scene(cfg, 12, CATALOGUE)
+    assert p12.seed == seeds.scene_seed(cfg.seed, 12) and p12.sex == "male" and not p12.with_object
+    assert p12.skin_id.startswith("skin/male-")  # skins drawn from the scene's sex
+    p6 = plan.plan_scene(cfg, 6, CATALOGUE)
+    assert p6.object_family in CATALOGUE["object_family"] and p6.object_texture_id in CATALOGUE["texture"]
+    other = load_config(CONFIGS / "small.yaml", BuildConfig, {"seed": 8})
+    assert plan.plan_scene(other, 12, CATALOGUE).seed != p12.seed
+
+
+def test_named_streams_are_independent():
+    s = seeds.scene_seed(2017, 3)
+    draws = {w: seeds.stream(s, w).random(4).tolist() for w in seeds.Stream}
+    assert len({tuple(d) for d in draws.values()}) == len(seeds.Stream)
+    assert seeds.stream(s, seeds.Stream.MOTION).random(4).tolist() == draws[seeds.Stream.MOTION]
+    assert seeds.sample_seed(s, 0, 0, 0) != seeds.sample_seed(s, 0, 0, 1) != seeds.sample_seed(s, 0, 1, 1)
+    streams = seeds.composite_streams(123)
+    assert len({g.random() for g in streams.values()}) == len(seeds.CompositeStage)
+
+
+def test_set_overrides_reach_the_build_record(tmp_path, capsys):
+    out = tmp_path / "data"
+    args = [str(CONFIGS / "demo.yaml"), "--out", str(out), "--assets-cache", str(tmp_path / "empty")]
+    code = build.main([*args, "--no-assets-build", "--set", "seed=5", "--set", "frames_per_scene=3"])
+    assert code == 2 and "assets are not built" in capsys.readouterr().err  # stops before rendering
+    record = json.loads((out / "build.json").read_text())["config"]
+    assert record["seed"] == 5 and record["frames_per_scene"] == 3
+    assert build.main([*args, "--set", "render.preset=ultra"]) == 2
+    assert "render.preset" in capsys.readouterr().err
+
+
+def test_refuses_a_folder_made_from_another_config(tmp_path, capsys):
+    out = tmp_path / "data"
+    cfg = load_config(CONFIGS / "demo.yaml", BuildConfig)
+    build.check_build_dir(out, to_dict(cfg))
+    build.check_build_dir(out, to_dict(cfg))  # the same config resumes
+    args = [str(CONFIGS / "demo.yaml"), "--out", str(out), "--no-assets-build"]
+    assert build.main([*args, "--set", "seed=9"]) == 2
+    err = capsys.readouterr().err
+    assert "holds a build of a different config (differs in: seed)" in err
+    assert not (out / "shards").exists()
+    with pytest.raises(ConfigError, match=r"differs in: frames_per_scene, groups\)"):
+        build.check_build_dir(out, dict(to_dict(cfg), frames_per_scene=7, groups=[]))
