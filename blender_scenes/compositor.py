@@ -29,11 +29,12 @@ EXR_LAYERS: dict[str, str] = {
     "normal": NORMAL_AOV,
     "uv": "UV",
     "index": "Object Index",
+    "part": "Material Index",
 }
 """EXR layer name -> Render Layers output (or a node built here, in angle brackets)."""
 
 
-FLOAT_LAYERS = ("depth", "normal", "uv", "index", "alpha")
+FLOAT_LAYERS = ("depth", "normal", "uv", "index", "part", "alpha")
 """Layers written as float32 even when the colour layers are half."""
 
 
@@ -43,6 +44,7 @@ def enable_passes(view_layer):
     view_layer.use_pass_normal = True
     view_layer.use_pass_uv = True
     view_layer.use_pass_object_index = True
+    view_layer.use_pass_material_index = True  # hand parts: one skin material per part
     view_layer.use_pass_diffuse_color = True
     view_layer.use_pass_diffuse_direct = True
     view_layer.use_pass_diffuse_indirect = True

@@ -185,6 +185,20 @@ class HandRig:
                 return tuple(uv[loop.index].uv)
         return (0.5, 0.5)
 
+    def face_parts(self) -> np.ndarray:
+        """(F,) part id of every mesh polygon: the WebXR bone that weighs most on its vertices
+        (`generator.dataset.layers.part_of_webxr_joint`)."""
+        from generator.dataset.layers import part_of_webxr_joint
+
+        me = self.mesh.data
+        names = [g.name for g in self.mesh.vertex_groups]
+        weights = np.zeros((len(me.vertices), len(names)))
+        for v in me.vertices:
+            for g in v.groups:
+                weights[v.index, g.group] = g.weight
+        parts = np.array([part_of_webxr_joint(n) for n in names])
+        return np.array([parts[weights[list(p.vertices)].sum(0).argmax()] for p in me.polygons])
+
     def _set_rest(self):
         bpy.context.view_layer.objects.active = self.armature
         bpy.ops.object.mode_set(mode="EDIT")
@@ -233,39 +247,26 @@ class HandRig:
         return heads @ mw[:3, :3].T + mw[:3, 3]
 
 
-def build_forearm(length: float, wrist_radius: tuple[float, float], elbow_radius: tuple[float, float]):
-    """A tapered, elliptical forearm mesh along -Y of the hand frame (wrist at the origin).
-
-    Built procedurally with a cylindrical UV unwrap; its object follows the wrist frame per frame.
-    """
-    import bmesh
-
-    rings, segs = 8, 20
-    bm = bmesh.new()
-    uv_layer = bm.loops.layers.uv.new("UVMap")
-    verts = []
-    for r in range(rings + 1):
-        t = r / rings
-        rx = wrist_radius[0] + t * (elbow_radius[0] - wrist_radius[0])
-        rz = wrist_radius[1] + t * (elbow_radius[1] - wrist_radius[1])
-        y = 0.015 - t * length  # starts a little inside the palm so no gap opens at the wrist
-        row = []
-        for s in range(segs):
-            a = 2 * np.pi * s / segs
-            row.append(bm.verts.new((rx * np.cos(a), y, rz * np.sin(a))))
-        verts.append(row)
-    for r in range(rings):
-        for s in range(segs):
-            s2 = (s + 1) % segs
-            face = bm.faces.new((verts[r][s], verts[r][s2], verts[r + 1][s2], verts[r + 1][s]))
-            for loop, (uu, vv) in zip(face.loops, ((s, r), (s + 1, r), (s + 1, r + 1), (s, r + 1))):
-                loop[uv_layer].uv = (uu / segs, vv / rings)
-    bmesh.ops.recalc_face_normals(bm, faces=bm.faces)
-    mesh = bpy.data.meshes.new("forearm")
-    bm.to_mesh(mesh)
-    bm.free()
+def build_arm(vertices: np.ndarray, faces, ring_points: int) -> object:
+    """The arm mesh (`generator.scene.arm`): fixed topology, vertices moved per frame by
+    `set_arm_vertices`; a cylindrical UV unwrap from the tube's rings."""
+    mesh = bpy.data.meshes.new("arm")
+    mesh.from_pydata([tuple(v) for v in vertices], [], [tuple(f) for f in faces])
+    uv = mesh.uv_layers.new(name="UVMap")
+    n_ring, rings = len(vertices) - 2, (len(vertices) - 2) // ring_points
+    for poly in mesh.polygons:
+        for li in poly.loop_indices:
+            v = mesh.loops[li].vertex_index
+            around, along = v % ring_points / ring_points, v // ring_points / rings
+            uv.data[li].uv = (0.5, 0.5) if v >= n_ring else (around, along)
     for p in mesh.polygons:
         p.use_smooth = True
-    obj = bpy.data.objects.new("forearm", mesh)
+    mesh.update()
+    obj = bpy.data.objects.new("arm", mesh)
     bpy.context.scene.collection.objects.link(obj)
     return obj
+
+
+def set_arm_vertices(obj, vertices: np.ndarray) -> None:
+    obj.data.vertices.foreach_set("co", np.asarray(vertices, np.float32).ravel())
+    obj.data.update()

@@ -130,3 +130,24 @@ def textured_material(name: str, texture: str, color, roughness: float, what: st
 def assign(obj, mat):
     obj.data.materials.clear()
     obj.data.materials.append(mat)
+
+
+def assign_parts(obj, base, face_parts):
+    """One copy of `base` per hand part, with the part's id as its pass index, on the faces of
+    that part: the Material Index pass (written from one sample per pixel, never blended) then
+    labels every pixel with the part it shows. The copies shade exactly like `base`.
+
+    face_parts: (F,) part id per polygon of obj's mesh (`generator.dataset.layers.HAND_PARTS`).
+    """
+    parts = sorted({int(p) for p in face_parts})
+    me = obj.data
+    me.materials.clear()
+    slot = {}
+    for p in parts:
+        mat = base.copy()
+        mat.name = f"{base.name}.part{p:02d}"
+        mat.pass_index = p
+        me.materials.append(mat)
+        slot[p] = len(me.materials) - 1
+    me.polygons.foreach_set("material_index", [slot[int(p)] for p in face_parts])
+    me.update()

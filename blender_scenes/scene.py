@@ -1,8 +1,8 @@
 """Turn a `generator.scene.spec.SceneSpec` into a Blender scene, once; `pose_frame` updates it.
 
-The scene holds the posed hand (WebXR GLB rig), the procedural forearm, the object, the five
-cameras, the world (HDRI) and extra lights. Per frame only matrices change (bone poses, object,
-forearm, cameras), so Cycles' persistent data reuses everything else between renders.
+The scene holds the posed hand (WebXR GLB rig), the arm (forearm, elbow, upper arm up to the
+shoulder), the object, the five cameras, the world (HDRI) and extra lights. Per frame only bone
+poses, matrices and the arm's vertices change, so Cycles' persistent data reuses everything else.
 """
 
 from __future__ import annotations
@@ -16,9 +16,10 @@ from mathutils import Matrix
 from blender_scenes import materials
 from blender_scenes.compositor import Outputs, enable_passes
 from blender_scenes.convention import blender_camera_matrix, blender_lens
-from blender_scenes.hand_rig import HandRig, build_forearm
-from generator.dataset.layers import PASS_INDEX
-from generator.scene.spec import PRESETS, SceneSpec, hand_frames, object_world_poses
+from blender_scenes.hand_rig import HandRig, build_arm, set_arm_vertices
+from generator.dataset.layers import PART_ARM, PASS_INDEX
+from generator.scene import arm
+from generator.scene.spec import PRESETS, SceneSpec, arm_geometry, hand_frames, object_world_poses
 
 GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")
 
@@ -176,14 +177,17 @@ class BuiltScene:
         h = spec.hand
         self.rig = HandRig(h.mesh_path, h.side, h.lengths(), h.scale())
         skin = materials.skin_material(h.skin_texture, h.skin_color, h.roughness, h.subsurface_radius_mm)
-        materials.assign(self.rig.mesh, skin)
+        materials.assign_parts(self.rig.mesh, skin, self.rig.face_parts())
         self.rig.mesh.pass_index = PASS_INDEX["hand"]
         self.hand_frames = hand_frames(spec)
         self.forearm = None
         if h.forearm:
-            # radii from the rest hand's palm width, wrist elliptical (wider than deep)
+            # radii from the rest hand's palm width, the wrist elliptical (wider than deep)
             w = 0.031 * self.rig.thickness
-            self.forearm = build_forearm(h.forearm_length, (w, 0.6 * w), (1.25 * w, 1.0 * w))
+            self.arm_shape = arm.ArmShape(wrist=(w, 0.6 * w), elbow=1.2 * w, shoulder=1.6 * w)
+            self.elbows, self.shoulder = arm_geometry(spec)
+            n = self.arm_shape.ring_points
+            self.forearm = build_arm(self._arm_vertices(0), arm.arm_faces(n), n)
             arm_skin = materials.skin_material(
                 h.skin_texture,
                 h.skin_color,
@@ -192,6 +196,7 @@ class BuiltScene:
                 fixed_uv=self.rig.dorsal_wrist_uv(),
                 name="forearm_skin",
             )
+            arm_skin.pass_index = PART_ARM
             materials.assign(self.forearm, arm_skin)
             self.forearm.pass_index = PASS_INDEX["forearm"]
         self.object = None
@@ -219,11 +224,14 @@ class BuiltScene:
         denoise = PRESETS[r.preset] if r.denoise else None
         self.outputs = Outputs(scene, denoise=denoise, exr_half=r.exr_half, raw_preview=r.raw_preview)
 
+    def _arm_vertices(self, t: int) -> np.ndarray:
+        return arm.arm_vertices(self.hand_frames[t], self.elbows[t], self.shoulder, self.arm_shape)
+
     def pose_frame(self, t: int) -> np.ndarray:
         """Move hand, forearm, object and cameras to frame index t; returns the FK joints (21, 3)."""
         joints = self.rig.pose(self.spec.hand.theta_array[t])
         if self.forearm is not None:
-            self.forearm.matrix_world = Matrix(self.hand_frames[t].tolist())
+            set_arm_vertices(self.forearm, self._arm_vertices(t))
         if self.object is not None:
             pose = self.object_poses[t].copy()
             pose[:3, :3] *= self.spec.object.scale

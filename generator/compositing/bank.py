@@ -205,8 +205,8 @@ class PreparedBackground:
     pad: int = 0
     cache: dict = field(default_factory=dict, compare=False, repr=False)
 
-    def slice(self, rows: slice, cols: slice) -> BackgroundView:
-        return BackgroundView(self, rows, cols)
+    def slice(self, rows: slice, cols: slice, depth_scale: float = 1.0) -> BackgroundView:
+        return BackgroundView(self, rows, cols, depth_scale)
 
 
 @dataclass(frozen=True)
@@ -216,6 +216,9 @@ class BackgroundView:
     parent: PreparedBackground
     rows: slice
     cols: slice
+    depth_scale: float = 1.0
+    """The background pushed back: every depth times this (the image stays the same; the scene
+    seen by the same camera, scaled about it)."""
 
     @property
     def color(self) -> np.ndarray:
@@ -223,7 +226,8 @@ class BackgroundView:
 
     @property
     def depth(self) -> np.ndarray:
-        return self.parent.depth[self.rows, self.cols]
+        d = self.parent.depth[self.rows, self.cols]
+        return d if self.depth_scale == 1.0 else d * np.float32(self.depth_scale)
 
     @property
     def ideal(self) -> bool:

@@ -35,18 +35,27 @@ import numpy as np
 from generator.compositing.bank import AugmentationBank
 from generator.config import to_dict
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig
-from generator.dataset.colorspace import linear_to_srgb, luminance
-from generator.dataset.layers import CHROMA_RGB, MASK_BACKGROUND, LayerError, label_map, validate_layers
+from generator.dataset.colorspace import linear_to_srgb, luminance, srgb_to_linear
+from generator.dataset.layers import (
+    CHROMA_RGB,
+    JOINT_PARTS,
+    MASK_BACKGROUND,
+    PART_ARM,
+    LayerError,
+    label_map,
+    validate_layers,
+)
 from generator.dataset.seeds import CompositeStage, composite_streams
 from generator.sensor.color import (
     ColorCameraConfig,
     add_noise,
+    camera_gains,
     camera_lut,
-    expose,
+    color_camera_view,
+    defocus,
     register_in_depth_view,
     register_to_depth,
     sample_color_params,
-    warp_to_color_view,
 )
 from generator.sensor.sr300 import (
     SR300Config,
@@ -56,8 +65,10 @@ from generator.sensor.sr300 import (
     simulate_depth,
 )
 
+WRIST_PARTS = sorted(JOINT_PARTS[0] - {PART_ARM})
+"""The hand's parts next to the arm (the wrist's skin): the arm's colour follows them."""
 _APPEARANCE = ("combined", "albedo", "diffuse_light", "glossy_color", "glossy_light", "emission", "uv")
-_APPEARANCE += ("mask_hand", "mask_forearm", "mask_object")
+_APPEARANCE += ("mask_hand", "mask_forearm", "mask_object", "alpha", "part")
 
 
 # ---------------------------------------------------------------- config
@@ -99,6 +110,12 @@ class BackgroundConfig:
     """Replace the render's background when the bank has backgrounds."""
     offset_px: int = field(default=100, metadata=dict(min=0, max=320))
     """Largest (u, v) shift, 640-pixel units, uniform integer in [-offset, offset] (paper: 100)."""
+    max_hidden_hand: float = field(default=0.15, metadata=dict(min=0.0, max=1.0))
+    """Largest share of the hand's rendered pixels a background surface may hide (a desk edge in
+    front of the wrist, never the whole hand); 1 = unbounded."""
+    tries: int = field(default=4, metadata=dict(min=1, max=100))
+    """Offsets drawn before the background is pushed back instead (its depth scaled up until it
+    hides at most `max_hidden_hand`)."""
 
 
 @dataclass
@@ -161,37 +178,28 @@ def sample_texture(
     return cv2.remap(texture, mx, my, cv2.INTER_LINEAR, borderMode=border)
 
 
-def reshade(L: dict, region: tuple[slice, slice], albedo: np.ndarray) -> np.ndarray:
-    """colour = albedo x diffuse_light + glossy_color x glossy_light + emission on a crop, f32.
-
-    L may hold "glossy_emission" (glossy_color x glossy_light + emission, which no augmentation
-    changes: `_glossy_emission` caches it per render)."""
-    out = albedo * L["diffuse_light"][region]
-    if "glossy_emission" in L:
-        out += L["glossy_emission"][region]
-        return out
-    out += L["glossy_color"][region] * L["glossy_light"][region]
-    out += L["emission"][region]
-    return out
-
-
-def _glossy_emission(L: dict) -> np.ndarray:
-    """glossy_color x glossy_light + emission, (H, W, 3) f32; cached on `Layers`."""
-    cache = getattr(L, "cache", None)
-    if cache is not None and "glossy_emission" in cache:
-        return cache["glossy_emission"]
-    g = L["glossy_color"] * L["glossy_light"]
-    g += L["emission"]
-    if cache is not None:
-        g.flags.writeable = False
-        cache["glossy_emission"] = g
-    return g
-
-
 def _apply_region(color, lum, mask, region, albedo, L, rendered):
+    """A new (coverage-premultiplied) albedo on the masked rendered pixels of `region`: the render's
+    own colour plus the albedo's change times the diffuse light, which is exact where nothing
+    changes and keeps the render's anti-aliased edges (the albedo and UV passes are averaged over
+    the pixel's samples, empty ones included: premultiplied by the coverage)."""
     m = mask[region] & rendered[region]
-    np.copyto(color[region], reshade(L, region, albedo), where=m[..., None])
+    delta = albedo - L["albedo"][region]
+    delta *= L["diffuse_light"][region]
+    np.add(color[region], delta, out=color[region], where=m[..., None])
     np.copyto(lum[region], luminance(albedo), where=m)
+
+
+def _texture_uv(L: dict, region) -> tuple[np.ndarray, np.ndarray]:
+    """The UVs of a region's pixels, un-premultiplied where the coverage is partial, and the
+    coverage (h, w, 1) to premultiply the looked-up albedo with."""
+    a = L["alpha"][region][..., None]
+    uv = L["uv"][region]
+    edge = (a[..., 0] > 1e-3) & (a[..., 0] < 1.0)
+    if edge.any():
+        uv = uv.copy()
+        uv[edge] /= a[edge]
+    return uv, np.minimum(a, 1.0)
 
 
 def _retexture_object(L, color, lum, rng, bank, cfg: ObjectTextureConfig, rendered):
@@ -207,14 +215,14 @@ def _retexture_object(L, color, lum, rng, bank, cfg: ObjectTextureConfig, render
     region = _bbox(L["mask_object"])
     if region is None:
         return p
+    uv, coverage = _texture_uv(L, region)
     tex = sample_texture(
-        L["uv"][region], bank.texture(p["texture"]), scale=p["scale"], rotation_deg=p["rotation_deg"],
-        offset=p["offset"],
+        uv, bank.texture(p["texture"]), scale=p["scale"], rotation_deg=p["rotation_deg"], offset=p["offset"],
     )  # fmt: skip
     if p["hue_deg"]:
         tex = cv2.transform(tex, hue_matrix(p["hue_deg"]))
         np.maximum(tex, 0, out=tex)
-    _apply_region(color, lum, L["mask_object"], region, tex, L, rendered)
+    _apply_region(color, lum, L["mask_object"], region, tex * coverage, L, rendered)
     return p
 
 
@@ -224,20 +232,25 @@ def _masked_mean(img: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 
 def _swap_skin(L, color, lum, rng, bank, cfg: SkinConfig, rendered):
+    """The hand takes a bank skin through its UVs; the arm (its own UVs) keeps its albedo scaled by
+    the new over the old skin colour where the hand meets it (the wrist's part), so the two match."""
     if not cfg.enabled or not bank.skins:
         return None
     p = dict(skin=int(rng.integers(len(bank.skins))))
     skin = bank.skin(p["skin"])
     hand = _bbox(L["mask_hand"])
+    new_mean = skin.reshape(-1, 3).mean(axis=0)
+    old_mean = None
     if hand is not None:
-        tex = sample_texture(L["uv"][hand], skin, tile=False)
-        m = L["mask_hand"][hand]
-        new_mean = _masked_mean(tex, m)
-        old_mean = _masked_mean(L["albedo"][hand], m)
-        _apply_region(color, lum, L["mask_hand"], hand, tex, L, rendered)
-    else:
-        new_mean = skin.reshape(-1, 3).mean(axis=0)
-        old_mean = None
+        uv, coverage = _texture_uv(L, hand)
+        tex = sample_texture(uv, skin, tile=False)
+        full = L["mask_hand"][hand] & (coverage[..., 0] >= 1.0)  # unpremultiplied albedo there
+        for near_arm in (full & np.isin(L["part"][hand], WRIST_PARTS), full, L["mask_hand"][hand]):
+            if np.count_nonzero(near_arm) >= 8:
+                new_mean = _masked_mean(tex, near_arm)
+                old_mean = _masked_mean(L["albedo"][hand], near_arm)
+                break
+        _apply_region(color, lum, L["mask_hand"], hand, tex * coverage, L, rendered)
     arm = _bbox(L["mask_forearm"])
     if arm is not None:
         alb = L["albedo"][arm]
@@ -249,19 +262,70 @@ def _swap_skin(L, color, lum, rng, bank, cfg: SkinConfig, rendered):
 
 
 def _background(L, rng, bank, cfg: BackgroundConfig, intr: Intrinsics):
-    """Sampled background: (params, PreparedBackground sliced to the render's (H, W)) or (None, None)."""
+    """Sampled background: (params, PreparedBackground sliced to the render's (H, W)) or (None, None).
+
+    Up to `cfg.tries` offsets are drawn until one hides at most `cfg.max_hidden_hand` of the hand's
+    rendered pixels; if none does, the least hiding one is pushed back (its depth scaled up) until
+    it does. The params record the draws, the share of the hand hidden and the depth scale."""
     if not cfg.enabled or not bank.backgrounds:
         return None, None
     h, w = L["depth"].shape
-    du, dv = (int(x) for x in rng.integers(-cfg.offset_px, cfg.offset_px + 1, size=2))
-    p = dict(background=int(rng.integers(len(bank.backgrounds))), offset_px=[du, dv])
+    p = dict(background=int(rng.integers(len(bank.backgrounds))))
     scale = w / NATIVE_WIDTH
     pad = int(math.ceil(cfg.offset_px * scale))
-    su, sv = round(du * scale), round(dv * scale)
     bg = bank.background(p["background"], intr, pad)
-    p["simulated"] = bool(bg.ideal)
-    # content moves by (+su, +sv): out[v, u] = bg[v - sv, u - su]
-    return p, bg.slice(slice(pad - sv, pad - sv + h), slice(pad - su, pad - su + w))
+    hand, box = _render_hand(L)
+    best, tries = None, 0
+    while tries < cfg.tries:
+        tries += 1
+        du, dv = (int(x) for x in rng.integers(-cfg.offset_px, cfg.offset_px + 1, size=2))
+        su, sv = round(du * scale), round(dv * scale)
+        # content moves by (+su, +sv): out[v, u] = bg[v - sv, u - su]
+        view = bg.slice(slice(pad - sv, pad - sv + h), slice(pad - su, pad - su + w))
+        share = _hidden_share(view.depth, L["depth"], hand, box)
+        if best is None or share < best[0]:
+            best = (share, [du, dv], view)
+        if share <= cfg.max_hidden_hand:
+            break
+    share, p["offset_px"], view = best
+    p.update(tries=tries, simulated=bool(bg.ideal), depth_scale=1.0)
+    if share > cfg.max_hidden_hand:
+        k = _push_back(view.depth, L["depth"], hand, box, cfg.max_hidden_hand)
+        view = bg.slice(view.rows, view.cols, depth_scale=k)
+        p["depth_scale"], share = k, _hidden_share(view.depth, L["depth"], hand, box)
+    p["hidden_hand_share"] = share
+    return p, view
+
+
+def _render_hand(L: dict):
+    """The render's hand pixels (mask and depth) and their box; cached on `Layers`."""
+    cache = getattr(L, "cache", None)
+    if cache is not None and "hand" in cache:
+        return cache["hand"]
+    hand = L["mask_hand"] & (L["depth"] > 0)
+    out = (hand, _bbox(hand))
+    if cache is not None:
+        cache["hand"] = out
+    return out
+
+
+def _hidden_share(bg_depth: np.ndarray, depth: np.ndarray, hand: np.ndarray, box) -> float:
+    """Share of the hand's pixels that a background surface nearer than the render hides."""
+    if box is None:
+        return 0.0
+    b, d, m = bg_depth[box], depth[box], hand[box]
+    n = int(np.count_nonzero(m))
+    return float(np.count_nonzero(m & (b > 0) & (b < d))) / max(n, 1)
+
+
+def _push_back(bg_depth: np.ndarray, depth: np.ndarray, hand: np.ndarray, box, max_share: float) -> float:
+    """The smallest depth scale k >= 1 with which the background hides at most `max_share` of the hand."""
+    b, d, m = bg_depth[box], depth[box], hand[box]
+    ratio = np.sort((d[m & (b > 0)] / b[m & (b > 0)]).astype(np.float64))[::-1]  # hidden while k < ratio
+    allowed = int(math.floor(max_share * np.count_nonzero(m)))
+    if allowed >= ratio.size:
+        return 1.0
+    return max(1.0, float(ratio[allowed]) * 1.0001)
 
 
 def _ideal_background_dropout(bg, L, lum, rendered, intr: Intrinsics, cfg: SR300Config, box) -> np.ndarray:
@@ -367,6 +431,42 @@ class _Clock:
             self.t = now
 
 
+def _render_light(L: dict) -> tuple[np.ndarray, float] | None:
+    """The light on the rendered hand and arm: per-channel median of the diffuse light (3,) and the
+    median of its luminance, over fully covered pixels; None without such pixels. Cached on `Layers`."""
+    cache = getattr(L, "cache", None)
+    if cache is not None and "light" in cache:
+        return cache["light"]
+    m = (L["mask_hand"] | L["mask_forearm"]) & (L["alpha"] >= 1.0) & (L["depth"] > 0)
+    out = None
+    if np.count_nonzero(m) >= 16:
+        light = L["diffuse_light"][m]
+        out = (np.median(light, axis=0).astype(np.float64), float(np.median(luminance(light[None])[0])))
+    if cache is not None:
+        cache["light"] = out
+    return out
+
+
+def foreground_gains(L: dict, cfg: ColorCameraConfig, cp: dict) -> np.ndarray:
+    """(3,) gains on the rendered pixels' linear colour: the colour camera's auto white balance and
+    auto exposure for the render's light (`_render_light`), times the sampled camera gains.
+
+    White balance divides out `cfg.auto_white_balance` of the light's colour cast (keeping its
+    luminance); exposure scales the light's median luminance to `cp["auto_exposure_target"]`
+    (within 1/8..8). The background is a photograph of its own: it gets the camera gains only."""
+    gains = np.ones(3)
+    light = _render_light(L)
+    if light is not None:
+        rgb, lum = light
+        rgb = np.maximum(rgb, 1e-6)
+        y = float(luminance(rgb[None, None].astype(np.float32))[0, 0])
+        gains = (y / rgb) ** cfg.auto_white_balance
+        if cp.get("auto_exposure_target", 0.0) > 0 and lum > 1e-6:
+            gains *= float(np.clip(cp["auto_exposure_target"] / lum, 1 / 8, 8))
+    cp["foreground_gains"] = [float(g) for g in gains]
+    return gains * camera_gains(cp)
+
+
 def composite(
     layers: dict,
     *,
@@ -378,16 +478,19 @@ def composite(
 ) -> dict:
     """One augmented SR300 sample from one set of render layers.
 
-    layers: `generator.dataset.layers` (the render camera is the depth camera); seed: this sample's seed;
-    rig: cameras (default: the published SR300 rig at the layers' size); timings: a dict that
+    layers: `generator.dataset.layers` (the render camera is the depth camera); seed: this sample's
+    seed; rig: cameras (default: the published SR300 rig at the layers' size); timings: a dict that
     collects seconds per stage (for the benchmark).
-    Returns dict: color (Hc, Wc, 3) uint8 colour camera view (warped from the depth view; None
-    with `color.color_view: false`);
+    Returns dict: color (Hc, Wc, 3) uint8 colour camera view (warped from the depth view,
+    `generator.sensor.color.color_camera_view`; None with `color.color_view: false`);
     color_on_depth (H, W, 3) uint8 colormap (black where the sensor has no depth);
     color_depth_view (H, W, 3) uint8 the augmented colour in the depth camera's own pixels before
     the colour camera's geometry and noise (an ideal, artefact-free registration);
     depth (H, W) uint16 mm (0 invalid); depth_m (H, W) float32 m (native 1/8 mm steps);
-    mask (H, W) uint8 (0 background, 1 hand, 2 forearm, 3 object); params (plain data: every draw).
+    depth_true (H, W) float32 m: the composite's z-depth before the sensor model;
+    mask (H, W) uint8 (0 background, 1 hand, 2 forearm, 3 object); part (H, W) uint8 the hand part
+    each pixel shows (`generator.dataset.layers.HAND_PARTS`, 0 where the render does not show);
+    params (plain data: every draw).
     """
     clock = _Clock(timings)
     config = config or CompositeConfig()
@@ -402,22 +505,20 @@ def composite(
     params: dict = {"seed": int(seed)}
     clock.lap("setup")  # validation (skipped for Layers), rig, seed streams
 
-    params["background"], bg = _background(
-        L, r[CompositeStage.BACKGROUND], bank, config.background, rig.depth
-    )
-    bg_srgb = None if bg is None else bg.color
+    bg_rng = r[CompositeStage.BACKGROUND]
+    params["background"], bg = _background(L, bg_rng, bank, config.background, rig.depth)
     depth_true, label, rendered = z_composite(L, None if bg is None else bg.depth)
     clock.lap("background")
 
     # appearance work is confined to the rendered pixels' box (all of it without a background)
-    box = (slice(None), slice(None)) if bg_srgb is None else _bbox(rendered)
+    box = (slice(None), slice(None)) if bg is None else _bbox(rendered)
     lum = np.zeros((h, w), np.float32)
+    part = np.zeros((h, w), np.uint8)
+    fg = None
     if box is None:  # the background hides every rendered pixel
-        view = bg_srgb.copy()
         params["object_texture"] = params["skin"] = None
     else:
         Lb = {k: L[k][box] for k in _APPEARANCE}
-        Lb["glossy_emission"] = _glossy_emission(L)[box]
         rb = rendered[box]
         color_b = Lb["combined"].copy()
         lum_b = luminance(Lb["albedo"])
@@ -426,11 +527,9 @@ def composite(
         )
         params["skin"] = _swap_skin(Lb, color_b, lum_b, r[CompositeStage.SKIN], bank, config.skin, rb)
         lum[box] = lum_b
-        if bg_srgb is None:
-            view = linear_to_srgb(color_b)
-        else:  # the captured background is sRGB already: encode the rendered pixels only
-            view = bg_srgb.copy()
-            np.copyto(view[box], linear_to_srgb(color_b), where=rb[..., None])
+        np.copyto(part[box], L["part"][box], where=rb)
+        alpha_b = np.where(rb, np.minimum(Lb["alpha"], 1.0), np.float32(0))
+        fg = (color_b, alpha_b, np.where(rb, depth_true[box], np.float32(0)), box)
     clock.lap("retexture")
 
     if bg is not None and bg.ideal:  # a rendered background: the sensor sees it like the render
@@ -449,19 +548,23 @@ def composite(
 
     cp = sample_color_params(r[CompositeStage.COLOR], config.color, w)
     params["color"] = cp
-    view = expose(view, cp)
+    background = None if bg is None else cv2.LUT(bg.color, camera_lut(cp))
+    if fg is not None:  # the colour camera's white balance and exposure on the rendered pixels
+        gains = foreground_gains(L, config.color, cp).astype(np.float32)
+        fg = (fg[0] * gains, *fg[1:])
+    view = _depth_view(fg, background, (h, w))
     clock.lap("color_exposure")
     if not config.color.color_view:
         color = None
         color_on_depth = register_in_depth_view(
-            view, depth_m, depth_true, rig, noise_sigma=cp["noise_sigma"], rng=r[CompositeStage.COLOR],
-            shift_px=tuple(cp["misregistration_px"]), occlusion_test=config.color.occlusion_test,
+            defocus(view, cp), depth_m, depth_true, rig, noise_sigma=cp["noise_sigma"],
+            rng=r[CompositeStage.COLOR], shift_px=tuple(cp["misregistration_px"]),
+            occlusion_test=config.color.occlusion_test,
         )  # fmt: skip
         clock.lap("colormap")
     else:
-        color, zc, (hv, hu, sv, su), _ = warp_to_color_view(view, depth_true, rig)
-        if bg_srgb is not None and hv.size:  # disocclusions: what lies behind the render is known
-            color[hv, hu] = cv2.LUT(bg_srgb[sv, su][None], camera_lut(cp))[0]
+        color, zc = color_camera_view(depth_true, rig, None if bg is None else (background, bg.depth), fg)
+        color = defocus(color, cp)
         clock.lap("color_view")
         color = add_noise(color, cp["noise_sigma"], r[CompositeStage.COLOR])
         clock.lap("color_noise")
@@ -472,14 +575,30 @@ def composite(
     out = dict(
         color=color,
         color_on_depth=color_on_depth,
-        color_depth_view=view,
+        color_depth_view=defocus(view, cp),
         depth=native_to_mm(native, config.sensor),
         depth_m=depth_m,
+        depth_true=depth_true,
         mask=label,
+        part=part,
         params=params,
     )
     clock.lap("colormap")
     return out
+
+
+def _depth_view(fg, background: np.ndarray | None, hw: tuple[int, int]) -> np.ndarray:
+    """The composite in the depth camera's own pixels, (H, W, 3) uint8 sRGB: the premultiplied
+    foreground over the background (black without one), blended in linear light at partly covered
+    pixels, so the render's anti-aliased edge meets the background it now stands on."""
+    view = np.zeros(hw + (3,), np.uint8) if background is None else background.copy()
+    if fg is None:
+        return view
+    color, alpha, depth, box = fg
+    m = depth > 0
+    lin = color + (np.float32(1.0) - alpha)[..., None] * srgb_to_linear(view[box])
+    np.copyto(view[box], linear_to_srgb(lin), where=m[..., None])
+    return view
 
 
 def chroma_export(
@@ -499,17 +618,19 @@ def chroma_export(
     _, label, _ = z_composite(L, None)
     fg = (label > 0) & (L["depth"] > 0)
     label[~fg] = MASK_BACKGROUND
-    view = linear_to_srgb(L["combined"])
-    view[~fg] = CHROMA_RGB
     depth_fg = np.where(fg, L["depth"], np.float32(0))
+    chroma = np.empty((h, w, 3), np.uint8)
+    chroma[:] = CHROMA_RGB
+    box = (slice(None), slice(None))
+    coverage = np.where(fg, np.minimum(L["alpha"], 1), np.float32(0))
+    layer = (np.where(fg[..., None], L["combined"], np.float32(0)), coverage, depth_fg, box)
+    view = _depth_view(layer, chroma, (h, w))
     rng = composite_streams(seed)[CompositeStage.SENSOR]
     native, _ = simulate_depth(
         depth_fg, intr=rig.depth, rng=rng, config=config.sensor, normals=L["normal"],
         albedo_lum=luminance(L["albedo"]), noise_mask=fg,
     )  # fmt: skip
-    chroma = np.empty_like(view)
-    chroma[:] = CHROMA_RGB
-    color = warp_to_color_view(view, depth_fg, rig, fill=chroma)[0]
+    color = color_camera_view(depth_fg, rig, (chroma, np.zeros((h, w), np.float32)), layer)[0]
     return dict(
         color=color,
         color_on_depth=view,

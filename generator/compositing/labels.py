@@ -1,55 +1,89 @@
-"""Labels read off pixels: which joints a sample's image shows.
+"""Labels read off the final pixels: which joints a sample's image shows, and how much of the hand.
 
-A joint counts as VISIBLE when it projects inside the image, lies in front of the camera, and some
-pixel of the `window` x `window` neighbourhood of its (rounded) pixel that is NOT the object has
-depth >= z_joint - tolerance, or no geometry (default tolerance 20 mm, window 3: thin fingers at
-low resolution). Joints lie inside the hand (bone centres), so the visible skin in front of a joint
-is up to a finger's or the wrist's half thickness nearer to the camera. Object pixels never show a
-joint: a finger touching the object lies only millimetres behind the object's surface.
+The labels are facts about the image a network sees, so they are computed from the composite
+(after the background's z-test), not from the render alone. Per joint j with camera-frame
+position (x, y, z) and pixel p, the joint's own skin is one of its parts
+(`generator.dataset.layers.JOINT_PARTS`: the skin of the bones that meet at j) no more than
+`DEPTH_SLACK_M[j]` in front of it (the hand's local half-thickness: 4 cm at the wrist, 3.5 cm at
+the thumb's base, 3 cm at the knuckles, 2 cm along the fingers). Then, by what p shows:
 
-Otherwise the occluder is recorded: the object if the object mask covers the joint's pixel, else
-the hand itself (another finger, the palm, the forearm). Codes: `generator.dataset.annotation`.
+    own skin                       VISIBLE
+    another part, the arm, or own  SELF_OCCLUDED
+      skin too far in front
+    the object                     OBJECT_OCCLUDED
+    a background surface nearer    BACKGROUND_OCCLUDED
+      than the joint
+    nothing in front of the joint  VISIBLE if some pixel within `WINDOW_M` (4 mm at the joint's
+      (background behind it, or    depth, at least one pixel) of p shows its own skin: a tip
+      no render)                   lies on the end of its finger, on the silhouette; else
+                                   BACKGROUND_OCCLUDED (no skin of the joint in the image there)
+    p outside the image, or the    OUTSIDE
+      joint behind the camera
+
+Codes: `generator.dataset.annotation`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from generator.dataset.annotation import OBJECT_OCCLUDED, OUTSIDE, SELF_OCCLUDED, VISIBLE
+from generator.dataset.annotation import (
+    BACKGROUND_OCCLUDED,
+    OBJECT_OCCLUDED,
+    OUTSIDE,
+    SELF_OCCLUDED,
+    VISIBLE,
+)
+from generator.dataset.calibration import Intrinsics
+from generator.dataset.layers import JOINT_PARTS, MASK_OBJECT, PART_ARM, PART_NONE
 
-DEFAULT_TOLERANCE = 0.020
-"""Metres a joint may lie behind the surface in front of it and still count as visible."""
+WINDOW_M = 0.004
+"""Half side (m, at the joint's depth) of the window searched for the joint's own skin."""
+DEPTH_SLACK_M = np.array([0.04, 0.035, 0.02, 0.02, 0.02] + [0.03, 0.02, 0.02, 0.02] * 4)
+"""How far in front of a joint its own visible skin may lie (m): the local half-thickness."""
+MAX_WINDOW_PX = 8
 
 
-def occlusion(
-    joints_cam: np.ndarray,
-    pixels: np.ndarray,
-    depth: np.ndarray,
-    mask_object: np.ndarray | None = None,
-    tolerance: float = DEFAULT_TOLERANCE,
-    window: int = 3,
-) -> np.ndarray:
-    """Occlusion code (21,) int8 per joint (module docstring) for one frame and camera.
+def joint_occlusion(
+    joints_cam: np.ndarray, pixels: np.ndarray, part: np.ndarray, mask: np.ndarray, depth: np.ndarray,
+    intr: Intrinsics,
+) -> np.ndarray:  # fmt: skip
+    """(21,) int8 occlusion codes (module docstring) of one sample.
 
-    joints_cam (21, 3) m; pixels (21, 2); depth (H, W) m with 0 = no geometry; mask_object (H, W).
+    joints_cam (21, 3) m; pixels (21, 2); part (H, W) uint8 part ids of what each pixel shows;
+    mask (H, W) uint8 labels (`generator.dataset.layers.MASK_LABELS`); depth (H, W) m, the
+    composite's z-depth (0 = nothing).
     """
-    H, W = depth.shape
+    H, W = part.shape
     codes = np.full(len(joints_cam), OUTSIDE, dtype=np.int8)
     u = np.rint(pixels[:, 0]).astype(int)
     v = np.rint(pixels[:, 1]).astype(int)
-    inside = (joints_cam[:, 2] > 0) & (u >= 0) & (u < W) & (v >= 0) & (v < H)
-    r = window // 2
-    # "no geometry" is infinitely far: nothing is in front of the joint there; object pixels
-    # never show a joint (a finger touching the object lies behind its surface)
-    far = np.where(depth > 0, depth, np.inf)
-    if mask_object is not None:
-        far = np.where(mask_object, -np.inf, far)
+    z = joints_cam[:, 2]
+    inside = (z > 0) & (u >= 0) & (u < W) & (v >= 0) & (v < H)
     for j in np.flatnonzero(inside):
-        patch = far[max(v[j] - r, 0) : v[j] + r + 1, max(u[j] - r, 0) : u[j] + r + 1]
-        if patch.max() >= joints_cam[j, 2] - tolerance:
+        zj, lo = z[j], z[j] - DEPTH_SLACK_M[j]
+        pc, dc = int(part[v[j], u[j]]), float(depth[v[j], u[j]])
+        if pc in JOINT_PARTS[j] and dc >= lo:
             codes[j] = VISIBLE
-        elif mask_object is not None and mask_object[v[j], u[j]]:
+        elif mask[v[j], u[j]] == MASK_OBJECT:
             codes[j] = OBJECT_OCCLUDED
-        else:
+        elif pc != PART_NONE:
             codes[j] = SELF_OCCLUDED
+        elif 0 < dc < zj:
+            codes[j] = BACKGROUND_OCCLUDED
+        else:  # nothing in front of the joint: its own skin beside it, on the silhouette?
+            r = int(np.clip(np.ceil(WINDOW_M * intr.fx / zj - 1e-9), 1, MAX_WINDOW_PX))
+            win = slice(max(v[j] - r, 0), v[j] + r + 1), slice(max(u[j] - r, 0), u[j] + r + 1)
+            own = np.isin(part[win], list(JOINT_PARTS[j])) & (depth[win] >= lo)
+            codes[j] = VISIBLE if own.any() else BACKGROUND_OCCLUDED
     return codes
+
+
+def hand_visible_share(part: np.ndarray, render_hand: np.ndarray) -> float:
+    """Share of the render's hand pixels (`render_hand`, (H, W) bool) that the composite still
+    shows (its part map holds a hand part there)."""
+    n = int(np.count_nonzero(render_hand))
+    if n == 0:
+        return 0.0
+    shown = (part > PART_NONE) & (part < PART_ARM) & render_hand
+    return float(np.count_nonzero(shown)) / n

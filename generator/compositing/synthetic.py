@@ -19,6 +19,7 @@ import numpy as np
 
 import handmodel
 from generator.dataset.calibration import SR300_DEPTH, Intrinsics, pixel_rays
+from generator.dataset.layers import PART_ARM, bone_part
 
 _LIGHT = np.array([-0.35, -0.55, -0.76])  # towards the light: up-left, on the camera's side
 _LIGHT /= np.linalg.norm(_LIGHT)
@@ -106,11 +107,17 @@ def hand_object_layers(
     hw = rd.shape[:2]
     best = np.full(hw, np.inf)
     label = np.zeros(hw, np.uint8)  # 1 hand, 2 forearm, 3 object, 4 wall
+    part = np.zeros(hw, np.uint8)
     normal = np.zeros(hw + (3,))
     uv = np.zeros(hw + (2,))
 
     segs = [(handmodel.PARENTS[i], i, 0.0085 if i > 4 else 0.011) for i in range(1, 21)]
     segs += [(0, k, 0.012) for k in (5, 9, 13, 17)] + [(5, 17, 0.014), (0, 9, 0.02), (1, 5, 0.01)]
+    seg_parts = [bone_part(i, j) for i, j, _ in segs[:24]] + [
+        bone_part(0, 5),
+        bone_part(0, 9),
+        bone_part(1, 2),
+    ]
     for n, (i, j, r) in enumerate(segs):
         a, b = joints[i], joints[j]
         t, s = _capsule(rd, a, b, r)
@@ -119,6 +126,7 @@ def hand_object_layers(
             continue
         best[hit] = t[hit]
         label[hit] = 1
+        part[hit] = seg_parts[n]
         p = rd[hit] * t[hit, None]
         axis = a + (b - a) * s[hit, None]
         nrm = (p - axis) / np.linalg.norm(p - axis, axis=-1, keepdims=True)
@@ -130,7 +138,7 @@ def hand_object_layers(
     back = wrist + (wrist - mid) / np.linalg.norm(wrist - mid) * 0.25
     t, s = _capsule(rd, wrist + (back - wrist) * 0.08, back, 0.03)
     hit = t < best
-    best[hit], label[hit] = t[hit], 2
+    best[hit], label[hit], part[hit] = t[hit], 2, PART_ARM
     p = rd[hit] * t[hit, None]
     axis = wrist + (back - wrist) * (0.08 + 0.92 * s[hit, None])
     normal[hit] = (p - axis) / np.linalg.norm(p - axis, axis=-1, keepdims=True)
@@ -140,7 +148,7 @@ def hand_object_layers(
     rad = 0.04
     t = _sphere(rd, centre, rad)
     hit = t < best
-    best[hit], label[hit] = t[hit], 3
+    best[hit], label[hit], part[hit] = t[hit], 3, 0
     nrm = (rd[hit] * t[hit, None] - centre) / rad
     normal[hit] = nrm
     uv[hit] = np.stack(
@@ -154,7 +162,7 @@ def hand_object_layers(
         denom = rd @ n_wall
         t = np.where(denom < -1e-6, -d_wall / denom, np.inf)
         hit = t < best
-        best[hit], label[hit] = t[hit], 4
+        best[hit], label[hit], part[hit] = t[hit], 4, 0
         normal[hit] = n_wall
         p = rd[hit] * t[hit, None]
         uv[hit] = p[:, :2] * 2.0
@@ -188,7 +196,7 @@ def hand_object_layers(
         combined=combined.astype(f), albedo=albedo.astype(f), diffuse_light=diffuse_light.astype(f),
         glossy_color=glossy_color.astype(f), glossy_light=glossy_light.astype(f), emission=emission.astype(f),
         depth=depth.astype(f), normal=normal.astype(f), uv=uv.astype(f), mask_hand=label == 1,
-        mask_forearm=label == 2, mask_object=label == 3, alpha=geo.astype(f),
+        mask_forearm=label == 2, mask_object=label == 3, part=part, alpha=geo.astype(f),
     )  # fmt: skip
 
 

@@ -20,9 +20,10 @@ import numpy as np
 from generator.dataset.calibration import Intrinsics
 from generator.dataset.codec import SampleError, decode_annotation, encode_annotation
 
-VISIBLE, OUTSIDE, SELF_OCCLUDED, OBJECT_OCCLUDED = 0, 1, 2, 3
+VISIBLE, OUTSIDE, SELF_OCCLUDED, OBJECT_OCCLUDED, BACKGROUND_OCCLUDED = 0, 1, 2, 3, 4
 """Occlusion codes of `Annotation.occlusion`: visible, outside the image or behind the camera,
-hidden by the hand or forearm, hidden by the object."""
+hidden by the hand or the arm, hidden by the object, hidden by the background (a background
+surface nearer than the hand). `generator.compositing.labels` decides them from the pixels."""
 
 COMPOSITED_ONLY = ("augmentation", "variant")
 """Fields that only composited samples carry (raw-layer samples omit them)."""
@@ -55,7 +56,8 @@ class Annotation:
     joints_2d: np.ndarray = _required(shape=(21, 2))
     """(21, 2) the same joints projected into the depth image, pixels."""
     visible: np.ndarray = _required(shape=(21,), dtype=bool)
-    """(21,) bool: the joint is seen, not hidden by the object or by the hand itself."""
+    """(21,) bool: the image shows the joint's own skin at its pixel (`generator.compositing.labels`):
+    not hidden by the object, the background or the hand itself."""
     theta: np.ndarray = _required(shape=(26,))
     """(26,) pose in the depth camera frame: wrist position (m), axis-angle hand -> camera, 20 joint
     angles (rad; `handmodel.ANGLE_NAMES`)."""
@@ -94,7 +96,11 @@ class Annotation:
     variant: int | None = _optional()
     """Index of the composite among those made from one render (composited samples only)."""
     occlusion: np.ndarray | None = _optional(shape=(21,), dtype=np.int8)
-    """(21,) occlusion codes (`VISIBLE`, `OUTSIDE`, `SELF_OCCLUDED`, `OBJECT_OCCLUDED`)."""
+    """(21,) occlusion codes (`VISIBLE`, `OUTSIDE`, `SELF_OCCLUDED`, `OBJECT_OCCLUDED`,
+    `BACKGROUND_OCCLUDED`)."""
+    hand_visible_share: float | None = _optional()
+    """Share of the render's hand pixels the image still shows (the rest is hidden by the
+    composited background)."""
     bone_lengths_effective: np.ndarray | None = _optional(shape=(20,))
     """(20,) joint-to-joint lengths after `shape_scale`, metres."""
     object_params: dict | None = _optional()

@@ -13,11 +13,15 @@ Every layer is (H, W) or (H, W, C) at the render size; the render camera is the 
     normal         (H, W, 3) float  unit normals in the OpenCV camera frame (0 where no geometry)
     uv             (H, W, 2) float  UV of the visible surface; (0, 0) = a texture's bottom-left
     mask_hand, mask_forearm, mask_object  (H, W) bool
+    part           (H, W)    uint8  hand part the pixel shows (`HAND_PARTS`), 0 for none
     alpha          (H, W)    float  coverage
 
 Recombination: combined ~= albedo * diffuse_light + glossy_color * glossy_light + emission.
 The render job writes the masks as an object-index pass with `PASS_INDEX`; a sample's `mask.png`
-holds the same numbers (`MASK_LABELS`), 0 for the background.
+holds the same numbers (`MASK_LABELS`), 0 for the background. Parts are finer: one per bone of the
+WebXR hand mesh (the bone that weighs most on a face's vertices) and one for the arm, written as a
+material-index pass; like the object index it comes from one sample per pixel, so a part id is
+never a blend of two. `JOINT_PARTS` says which parts surround each joint (what "seen" means).
 """
 
 from __future__ import annotations
@@ -26,11 +30,53 @@ import math
 
 import numpy as np
 
+from handmodel.joints import WEBXR_FROM_SYNTHHANDS, WEBXR_JOINT_NAMES, WEBXR_METACARPALS
+
 PASS_INDEX = {"hand": 1, "forearm": 2, "object": 3}
 """Object pass index of each rendered part (the render job's IndexOB pass)."""
 MASK_BACKGROUND, MASK_HAND, MASK_FOREARM, MASK_OBJECT = 0, PASS_INDEX["hand"], PASS_INDEX["forearm"], 3
 MASK_LABELS = {MASK_BACKGROUND: "background", **{v: k for k, v in PASS_INDEX.items()}}
 """Label -> part name of a sample's `mask.png`."""
+
+HAND_PARTS: tuple[str, ...] = (*WEBXR_JOINT_NAMES, "arm")
+"""Part id k (1-based) is HAND_PARTS[k - 1]: the 25 WebXR bones (bone k covers the skin from its
+joint to the next one along the finger), then the arm (forearm, elbow, upper arm)."""
+PART_NONE, PART_ARM = 0, len(HAND_PARTS)
+
+
+def part_of_webxr_joint(name: str) -> int:
+    """Part id of a WebXR bone / vertex group name; PART_NONE for an unknown name."""
+    return WEBXR_JOINT_NAMES.index(name) + 1 if name in WEBXR_JOINT_NAMES else PART_NONE
+
+
+def _joint_parts() -> tuple[frozenset[int], ...]:
+    """Per SynthHands joint: the parts of the skin around it (the bones that meet there)."""
+    out = []
+    for j, w in enumerate(WEBXR_FROM_SYNTHHANDS):
+        if j == 0:  # the wrist: the base of the palm and the arm
+            own = {0, 1, *WEBXR_METACARPALS}
+            out.append(frozenset({k + 1 for k in own} | {PART_ARM}))
+            continue
+        before = w - 1 if w not in (1, *WEBXR_METACARPALS) else 0  # chains start at the wrist
+        out.append(frozenset({w + 1, before + 1}))
+    return tuple(out)
+
+
+JOINT_PARTS: tuple[frozenset[int], ...] = _joint_parts()
+"""Part ids that count as "the joint's own skin" for each of the 21 SynthHands joints."""
+
+
+def bone_part(parent: int, child: int) -> int:
+    """Part id of the skin over the SynthHands bone parent -> child (for drawings of the hand that
+    are not the WebXR mesh): the WebXR bone that starts at `parent`, the metacarpal for a bone
+    from the wrist to a finger's MCP, the wrist's own for the wrist -> thumb CMC bone."""
+    if parent == 0:
+        finger = next(
+            (f for f, w in enumerate(WEBXR_METACARPALS) if w + 1 == WEBXR_FROM_SYNTHHANDS[child]), None
+        )
+        return (WEBXR_METACARPALS[finger] + 1) if finger is not None else 1
+    return WEBXR_FROM_SYNTHHANDS[parent] + 1
+
 
 CHROMA_RGB = (14, 255, 14)
 """SynthHands' background colour (8-bit sRGB): the raw previews and the chroma export use it."""
@@ -48,9 +94,10 @@ LAYER_SPEC: dict[str, tuple[tuple[int, ...], str]] = {
     "mask_hand": ((), "b"),
     "mask_forearm": ((), "b"),
     "mask_object": ((), "b"),
+    "part": ((), "u"),
     "alpha": ((), "f"),
 }
-"""Layer name -> (shape after (H, W), dtype kind: 'f' float, 'b' bool)."""
+"""Layer name -> (shape after (H, W), dtype kind: 'f' float, 'b' bool, 'u' uint8)."""
 LAYER_NAMES: tuple[str, ...] = tuple(LAYER_SPEC)
 RGB_LAYERS = ("combined", "albedo", "diffuse_light", "glossy_color", "glossy_light", "emission")
 
@@ -100,6 +147,11 @@ def validate_layers(layers: dict) -> Layers:
                     raise LayerError(f"layer {name!r}: expected a bool mask, got {arr.dtype}")
                 arr = arr != 0
             out[name] = arr
+            continue
+        if kind == "u":
+            if arr.dtype.kind not in "iu" or (arr.size and (arr.min() < 0 or arr.max() > PART_ARM)):
+                raise LayerError(f"layer {name!r}: expected part ids 0..{PART_ARM}, got {arr.dtype}")
+            out[name] = np.ascontiguousarray(arr, dtype=np.uint8)
             continue
         if arr.dtype.kind != "f":
             raise LayerError(f"layer {name!r}: expected floating point, got {arr.dtype}")

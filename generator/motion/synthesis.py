@@ -234,7 +234,8 @@ def sample_motion(
     }
     args = dict(side=side, lengths=lengths, scale=scale, keys=keys, fps=fps, tremor=tremor)
     if object_mesh is None:
-        theta, labels, _ = _build(rng, n_frames, None, **args)
+        theta, labels, _, elbow = _build(rng, n_frames, None, **args)
+        meta["elbow"] = [float(v) for v in elbow]
         return _sequence(theta, labels, None, None, meta, object_family, object_params, **args)
     surface = _Surface(object_mesh)
     best = None
@@ -242,8 +243,8 @@ def sample_motion(
     # a draw finds none, the whole grasp is drawn again (the same seed gives the same retries)
     for attempt in range(GRASP_ATTEMPTS):
         grasp = _plan(object_mesh, grasp_type, side, lengths, scale, rng, surface)
-        theta, labels, object_pose = _build(rng, n_frames, (grasp, surface), **args)
-        m = dict(meta, grasp_report=grasp.report, attempts=attempt + 1)
+        theta, labels, object_pose, elbow = _build(rng, n_frames, (grasp, surface), **args)
+        m = dict(meta, grasp_report=grasp.report, attempts=attempt + 1, elbow=[float(v) for v in elbow])
         seq = _sequence(
             theta, labels, object_pose, grasp, m, object_family, object_params, surface=surface, **args
         )
@@ -282,7 +283,7 @@ def _build(rng, n_frames, grasping, *, side, lengths, scale, keys, fps, tremor):
     free = ~np.isin(labels, ("close", "hold", "manipulate", "release"))
     _separate_fingers(theta, free, keys["relaxed_open"], lengths, side, scale)
     object_pose = None if grasp is None else _object_poses(theta, labels, grasp, rest_pose)
-    return theta, labels, object_pose
+    return theta, labels, object_pose, arm.elbow
 
 
 def _sequence(theta, labels, object_pose, grasp, meta, family, params, *, side, lengths, scale, fps,

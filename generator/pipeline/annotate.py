@@ -2,19 +2,23 @@
 
 Nothing here is read back from Blender: the joints are `handmodel.forward_kinematics` of the
 spec's theta (the render job puts every rig joint exactly there), moved into each camera's frame
-with the spec's extrinsics and projected with its intrinsics. Visibility is read off the layers
-(`generator.compositing.labels`). `sample_annotation` is the one place a build's `Annotation` is
-made; the composites of a render differ from it only in key, seed, augmentation and variant.
+with the spec's extrinsics and projected with its intrinsics. What the image shows (visibility,
+the share of the hand still in view) is read off the final pixels (`generator.compositing.labels`):
+the render's own for a raw-layer sample, the composite's for a composited one. `sample_annotation`
+is the one place a build's `Annotation` is made; `with_pixel_labels` relabels it for a composite.
 """
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 import handmodel as hm
-from generator.compositing.labels import occlusion
+from generator.compositing.labels import hand_visible_share, joint_occlusion
 from generator.dataset.annotation import VISIBLE, Annotation, toolkit_version
 from generator.dataset.calibration import Intrinsics, Rig, project
+from generator.dataset.layers import label_map
 from generator.scene.spec import CameraSpec, SceneSpec, object_world_poses
 
 
@@ -57,6 +61,25 @@ def spec_camera(spec: SceneSpec, name: str) -> CameraSpec:
     raise KeyError(f"camera {name!r} not in the spec (have: {', '.join(c.name for c in spec.cameras)})")
 
 
+def render_pixels(layers: dict) -> dict:
+    """What the render alone shows, in the form `with_pixel_labels` takes (a composite's output
+    dict has the same keys): part and mask labels, z-depth."""
+    return {"part": layers["part"], "mask": label_map(layers), "depth": layers["depth"]}
+
+
+def with_pixel_labels(ann: Annotation, pixels: dict, render_hand: np.ndarray, **changes) -> Annotation:
+    """`ann` with visibility and the visible share of the hand read off `pixels` (part (H, W), mask
+    (H, W), depth or depth_true (H, W)); `render_hand` (H, W) bool: the render's hand pixels."""
+    depth = pixels["depth_true"] if "depth_true" in pixels else pixels["depth"]
+    codes = joint_occlusion(
+        ann.joints_3d, ann.joints_2d, pixels["part"], pixels["mask"], depth, ann.intrinsics
+    )
+    return dataclasses.replace(
+        ann, visible=codes == VISIBLE, occlusion=codes,
+        hand_visible_share=hand_visible_share(pixels["part"], render_hand), **changes,
+    )  # fmt: skip
+
+
 def sample_annotation(
     spec: SceneSpec,
     t: int,
@@ -71,24 +94,22 @@ def sample_annotation(
     grasp_phase: str | None = None,
     motion_frame: int | None = None,
 ) -> Annotation:
-    """The annotation of frame index t seen by `camera`, visibility from `layers` (the render's
-    depth and object mask). sex, object_params and the grasp come from the scene's plan and motion
-    (they are not part of the spec)."""
+    """The annotation of frame index t seen by `camera`, with the labels of what the render alone
+    shows (`layers`: the render layers). sex, object_params and the grasp come from the scene's
+    plan and motion (they are not part of the spec)."""
     cam = spec_camera(spec, camera)
     rig = camera_rig(spec, cam)
     pc, px = camera_joints(spec, camera)
     h = spec.hand
     extrinsic = cam.extrinsics_array[t]
-    codes = occlusion(pc[t], px[t], layers["depth"], layers.get("mask_object"))
     object_pose = None
     if spec.object is not None:
         object_pose = extrinsic @ object_world_poses(spec)[t]
-    return Annotation(
+    ann = Annotation(
         key=key,
         joints_3d=pc[t],
         joints_2d=px[t],
-        visible=codes == VISIBLE,
-        occlusion=codes,
+        visible=np.zeros(21, bool),
         theta=camera_theta(h.theta_array[t], extrinsic),
         theta_world=h.theta_array[t],
         bone_lengths=h.lengths() if h.bone_lengths else hm.DEFAULT_BONE_LENGTHS,
@@ -114,3 +135,4 @@ def sample_annotation(
         seed=seed,
         version=toolkit_version(),
     )
+    return with_pixel_labels(ann, render_pixels(layers), layers["mask_hand"] & (layers["depth"] > 0))

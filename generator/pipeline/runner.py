@@ -13,7 +13,6 @@ Work folder layout (inside the build folder): `work/{scene}/spec.json`, `object.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import errno
 import json
 import os
@@ -110,7 +109,16 @@ def scene_motion(config: BuildConfig, plan: planning.ScenePlan, object_mesh):
 def make_scene_spec(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePlan, work: Path):
     """Sample the scene's motion and cameras; returns (spec, motion, rendered motion frames)."""
     from generator.assets import objects
-    from generator.scene.spec import CameraSpec, HandSpec, LightingSpec, ObjectSpec, RenderSpec, SceneSpec
+    from generator.scene import arm
+    from generator.scene.spec import (
+        CameraSpec,
+        HandSpec,
+        LightingSpec,
+        ObjectSpec,
+        RenderSpec,
+        SceneSpec,
+        theta_frames,
+    )
 
     work.mkdir(parents=True, exist_ok=True)
     mesh = None
@@ -130,9 +138,14 @@ def make_scene_spec(ctx: BuildContext, config: BuildConfig, plan: planning.Scene
         CameraSpec(name=name, intrinsics=list(intr), extrinsics=extrinsics[name].tolist())
         for name in config.cameras
     ]
+    # the forearm along the motion's own forearm axis (about which it turned the hand)
+    elbows = arm.elbow_positions(
+        theta_frames(theta), arm.FOREARM_LENGTH, motion.metadata.get("elbow"), arm.shoulder(plan.side)
+    )
     hand = HandSpec(
         mesh_path=ctx.asset_paths[f"hand/webxr-generic-{plan.side}"],
         theta=theta.tolist(),
+        elbows=elbows.tolist(),
         asset_id=f"hand/webxr-generic-{plan.side}",
         side=plan.side,
         bone_lengths=[float(v) for v in motion.bone_lengths],
@@ -205,7 +218,7 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
     from generator.compositing.compositor import composite
     from generator.dataset.codec import encode_raw_sample, encode_sample, make_key
     from generator.dataset.layers import validate_layers
-    from generator.pipeline.annotate import camera_rig, sample_annotation
+    from generator.pipeline.annotate import camera_rig, sample_annotation, with_pixel_labels
     from generator.render.exr import read_layers
 
     work = planning.work_dir(Path(ctx.out_dir), plan)
@@ -225,12 +238,14 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
                 grasp_phase=str(motion.grasp[motion_frame]), motion_frame=motion_frame,
             )  # fmt: skip
             raw = encode_raw_sample(base.key, layers, base) if config.raw_layers else None
+            render_hand = layers["mask_hand"] & (layers["depth"] > 0)
             for k in range(config.composites_per_render):
                 seed = seeds.sample_seed(plan.seed, frame, ci, k)
                 out = composite(layers, seed=seed, bank=bank, config=config.composite, rig=rig)
                 key = make_key(f"{plan.name}-a{k}", cam.name, frame)
-                annotation = dataclasses.replace(
-                    base, key=key, seed=seed, augmentation=out["params"], variant=k
+                # the labels are facts about the final pixels: read them off the composite
+                annotation = with_pixel_labels(
+                    base, out, render_hand, key=key, seed=seed, augmentation=out["params"], variant=k
                 )
                 images = {n: out[n] for n in ("color", "color_on_depth", "depth", "mask")}
                 yield encode_sample(key, images, annotation), (raw if k == 0 else None)

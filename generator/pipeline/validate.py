@@ -7,7 +7,10 @@ Checks, in order:
   2. every tar re-hashes to its sha256 (on a mismatch the per-sample hashes in the sidecar name
      the damaged samples);
   3. every tar reads to its end, with the keys the sidecar lists, in that order;
-  4. every sample decodes, and its annotation is in range (`sample_problems`).
+  4. every sample decodes, and its annotation is in range (`sample_problems`);
+  5. its labels agree with its pixels (`pixel_label_problems`): every joint labelled visible
+     projects onto its own part in the mask (the hand; the wrist may show the arm) and the
+     sensor depth there lies in front of it by no more than the hand's local thickness.
 Each problem is printed as `PROBLEM <file> [<key>]: <what>`; exit status 1 if there is any.
 """
 
@@ -21,11 +24,12 @@ from pathlib import Path
 import numpy as np
 
 import handmodel
+from generator.compositing import labels
 from generator.dataset import codec
 from generator.dataset import shards as sh
 from generator.dataset.annotation import Annotation
 from generator.dataset.calibration import SR300_DEPTH_RANGE_M
-from generator.dataset.layers import MASK_LABELS, LayerError, validate_layers
+from generator.dataset.layers import MASK_FOREARM, MASK_HAND, MASK_LABELS, LayerError, validate_layers
 
 DEPTH_RANGE_MM = tuple(round(v * 1000) for v in SR300_DEPTH_RANGE_M)
 """A valid depth pixel lies inside the SR300 range, an invalid one is 0."""
@@ -184,6 +188,61 @@ def layer_problems(layers: dict[str, np.ndarray], ann: dict) -> list[str]:
     return []
 
 
+DEPTH_NOISE_M = 0.008
+"""Sensor noise and quantisation allowed on top of the hand's thickness (m)."""
+
+
+def pixel_label_problems(images: dict[str, np.ndarray], ann: dict) -> list[str]:
+    """Visible joints against the mask and the sensor depth at their pixels ([] when they agree).
+
+    Uses the window of `generator.compositing.labels` (4 mm at the joint's depth): a visible joint
+    needs its own label (hand; hand or arm for the wrist) in the window and, where its pixel lies
+    inside that label (its 3 x 3 neighbourhood of that label with valid sensor depth), a depth
+    there between the joint's depth minus the local thickness (`labels.DEPTH_SLACK_M`) and the
+    joint's depth (both give or take `DEPTH_NOISE_M`). Silhouette pixels (a tip at the end of its
+    finger, the sensor's flying pixels) and pixels without depth (the projector's shadow of a
+    nearer finger, a dropout) are not judged by depth."""
+    try:
+        j3 = np.asarray(ann["joints_3d"], float)
+        j2 = np.asarray(ann["joints_2d"], float)
+        fx = float(ann["intrinsics"]["fx"])
+        visible = np.asarray(ann["visible"], bool)
+    except (KeyError, TypeError, ValueError):
+        return []  # annotation_problems names what is missing
+    mask, depth = images["mask"], images["depth"].astype(np.float64) / 1000.0
+    H, W = mask.shape
+    problems = []
+    for j in np.flatnonzero(visible):
+        u, v = (int(x) for x in np.rint(j2[j]))
+        z = j3[j, 2]
+        if not (0 <= u < W and 0 <= v < H) or z <= 0:
+            problems.append(
+                f"joint {handmodel.JOINT_NAMES[j]} is labelled visible but lies outside the image"
+            )
+            continue
+        r = int(np.clip(np.ceil(labels.WINDOW_M * fx / z - 1e-9), 1, labels.MAX_WINDOW_PX))
+        win = slice(max(v - r, 0), v + r + 1), slice(max(u - r, 0), u + r + 1)
+        own = np.isin(mask[win], (MASK_HAND, MASK_FOREARM) if j == 0 else (MASK_HAND,))
+        if not own.any():
+            shown = MASK_LABELS.get(int(mask[v, u]), "?")
+            problems.append(
+                f"joint {handmodel.JOINT_NAMES[j]} is labelled visible but the mask shows {shown} there"
+            )
+            continue
+        near = slice(max(v - 1, 0), v + 2), slice(max(u - 1, 0), u + 2)
+        inner = np.isin(mask[near], (MASK_HAND, MASK_FOREARM) if j == 0 else (MASK_HAND,)) & (depth[near] > 0)
+        if not inner.all():
+            continue
+        d = float(np.median(depth[near]))
+        lo, hi = z - labels.DEPTH_SLACK_M[j] - DEPTH_NOISE_M, z + DEPTH_NOISE_M
+        if not lo <= d <= hi:
+            problems.append(
+                f"joint {handmodel.JOINT_NAMES[j]} is labelled visible at {z * 1000:.0f} mm but the depth "
+                f"at its pixel is {d * 1000:.0f} mm"
+            )
+    return problems
+
+
 def sample_problems(raw: dict, tol_px: float = 1.0) -> list[str]:
     """Decode one raw tar sample and list what is wrong with it."""
     is_raw = "layers.npz" in raw
@@ -195,8 +254,10 @@ def sample_problems(raw: dict, tol_px: float = 1.0) -> list[str]:
     if ann.get("key") != raw["__key__"]:
         problems.append(f"annotation key {ann.get('key')!r} differs from the sample key")
     problems += annotation_problems(ann, tol_px, raw=is_raw)
-    problems += layer_problems(data, ann) if is_raw else image_problems(data, ann)
-    return problems
+    if is_raw:
+        return problems + layer_problems(data, ann)
+    image = image_problems(data, ann)
+    return problems + image + ([] if image else pixel_label_problems(data, ann))
 
 
 class Report:

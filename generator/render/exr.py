@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from generator.dataset.colorspace import encode_srgb8
-from generator.dataset.layers import LAYER_NAMES, PASS_INDEX, RGB_LAYERS, LayerError
+from generator.dataset.layers import LAYER_NAMES, PART_ARM, PASS_INDEX, RGB_LAYERS, LayerError
 
 INVALID_DEPTH_ABOVE = 1e5
 """Depth beyond this many metres is Blender's 'no geometry' value (about 1e10): becomes 0."""
@@ -67,6 +67,8 @@ def read_layers(path: str | Path) -> dict[str, np.ndarray]:
     index = np.rint(_get(ch, path, "index")).astype(np.int32)
     for part, value in PASS_INDEX.items():
         out[f"mask_{part}"] = index == value
+    part = np.rint(_get(ch, path, "part"))
+    out["part"] = np.where((part >= 0) & (part <= PART_ARM), part, 0).astype(np.uint8)
     out["alpha"] = _get(ch, path, "alpha")
     # OpenImageDenoise leaks faint colour into empty pixels of the combined image; nothing is there
     out["combined"][out["alpha"] <= 0] = 0.0

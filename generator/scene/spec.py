@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from generator.config import ConfigError, from_dict, to_dict
+from generator.scene import arm
 
 SPEC_VERSION = 1
 
@@ -94,8 +95,14 @@ class HandSpec:
     roughness: float = field(default=0.45, metadata=dict(min=0.0, max=1.0))
     subsurface_radius_mm: float = field(default=3.0, metadata=dict(min=0.0, max=50.0))
     forearm: bool = True
-    """Add a procedural forearm that follows the wrist (egocentric views see it)."""
-    forearm_length: float = field(default=0.24, metadata=dict(min=0.02, max=0.6))
+    """Add the arm (`generator.scene.arm`): a closed tube from inside the palm along the forearm to
+    the elbow and up the upper arm to the shoulder (egocentric views see it leave the frame)."""
+    forearm_length: float = field(default=arm.FOREARM_LENGTH, metadata=dict(min=0.05, max=0.6))
+    """Wrist to elbow (m)."""
+    elbows: list[list[float]] = field(default_factory=list)
+    """Per-frame elbow (T, 3), world; empty = solved from the shoulder and the wrist (`arm.solve_elbow`)."""
+    shoulder: list[float] = field(default_factory=list)
+    """Shoulder joint (3,), world; empty = the body's shoulder of the hand's side."""
 
     def __post_init__(self):
         self.theta_array = _check_matrix_rows(self.theta, 26, "hand.theta")
@@ -109,6 +116,10 @@ class HandSpec:
             raise ConfigError("hand.shape_scale: expected 3 scales in (0.5, 2)")
         if len(self.skin_color) != 3 or not all(0.0 <= v <= 1.0 for v in self.skin_color):
             raise ConfigError("hand.skin_color: expected 3 values in [0, 1]")
+        if self.elbows:
+            _check_matrix_rows(self.elbows, 3, "hand.elbows", frames=len(self.theta_array))
+        if self.shoulder and (len(self.shoulder) != 3 or not all(math.isfinite(v) for v in self.shoulder)):
+            raise ConfigError("hand.shoulder: expected 3 finite numbers (m)")
 
     @property
     def frames(self) -> int:
@@ -267,15 +278,29 @@ class SceneSpec:
         return files
 
 
-def hand_frames(spec: SceneSpec) -> np.ndarray:
-    """Hand frame -> world per frame, (T, 4, 4): origin at the wrist, rotation from theta."""
+def theta_frames(theta: np.ndarray) -> np.ndarray:
+    """Hand frame -> world (T, 4, 4) of poses (T, 26): origin at the wrist, rotation from theta."""
     from handmodel import rotation_matrix
 
-    theta = spec.hand.theta_array
+    theta = np.asarray(theta, float)
     out = np.tile(np.eye(4), (len(theta), 1, 1))
     out[:, :3, :3] = rotation_matrix(theta[:, 3:6])
     out[:, :3, 3] = theta[:, :3]
     return out
+
+
+def hand_frames(spec: SceneSpec) -> np.ndarray:
+    """Hand frame -> world per frame, (T, 4, 4): origin at the wrist, rotation from theta."""
+    return theta_frames(spec.hand.theta_array)
+
+
+def arm_geometry(spec: SceneSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frame elbows (T, 3) and the shoulder (3,) of the spec's arm (world, metres)."""
+    h = spec.hand
+    shoulder = np.asarray(h.shoulder, float) if h.shoulder else arm.shoulder(h.side)
+    if h.elbows:
+        return np.asarray(h.elbows, float), shoulder
+    return arm.elbow_positions(hand_frames(spec), h.forearm_length, shoulder_pt=shoulder), shoulder
 
 
 def object_world_poses(spec: SceneSpec) -> np.ndarray | None:

@@ -4,7 +4,7 @@ The calibration it simulates (intrinsics, extrinsic, depth range) is part of the
 `generator.dataset.calibration`.
 """
 
-from generator.sensor.color import ColorCameraConfig, register_to_depth, warp_to_color_view
+from generator.sensor.color import ColorCameraConfig, color_camera_view, register_to_depth
 from generator.sensor.sr300 import (
     SR300Config,
     axial_sigma,
@@ -25,5 +25,5 @@ __all__ = [
     "quantize_native",
     "register_to_depth",
     "simulate_depth",
-    "warp_to_color_view",
+    "color_camera_view",
 ]

@@ -1,11 +1,12 @@
 """SR300 colour camera: exposure, white balance, blur, noise, the colour view and the colormap.
 
 The render camera is the depth camera, so the colour camera's own view (`color`) is WARPED from
-the depth view with the published colour-from-depth extrinsic: the composite depth is splatted
-into the colour camera with a z-buffer, each colour pixel is traced back into the depth view and
-sampled. Colour pixels the depth view never saw (disocclusions, about f_c t_x (1/z_near - 1/z_far)
-pixels wide beside near objects) are filled from an unoccluded background image when one is given
-(the captured background behind the render), otherwise from the far side of the row.
+the depth view with the published colour-from-depth extrinsic (`color_camera_view`): the
+composite depth is splatted into the colour camera with a z-buffer, each colour pixel is traced
+back into the depth view at the depth it sees and sampled there, the rendered foreground and the
+background as separate layers (so neither bleeds into the other across a depth edge). Colour
+pixels the depth view never saw (disocclusions, about f_c t_x (1/z_near - 1/z_far) pixels wide
+beside near objects) show the whole background behind the render, or the far side of the row.
 
 `color_on_depth` (the paper's colormap, HALNet's input) is then made as the sensor pipeline makes
 it: each depth pixel with a valid SENSOR depth is projected into the colour image and sampled;
@@ -25,7 +26,7 @@ import numpy as np
 from scipy.special import ndtri
 
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig, pixel_rays
-from generator.dataset.colorspace import gain_table
+from generator.dataset.colorspace import gain_table, linear_to_srgb, srgb_to_linear
 from generator.sensor._arrays import nonzero2d
 
 
@@ -51,6 +52,12 @@ class ColorCameraConfig:
     """Black out colormap samples hidden in the colour view (else the occluder's colour bleeds)."""
     occlusion_tol_m: float = field(default=0.02, metadata=dict(min=0.0, max=1.0))
     """Depth slack of that z-test (sensor noise must not trip it)."""
+    auto_white_balance: float = field(default=0.8, metadata=dict(min=0.0, max=1.0))
+    """Share of the rendered light's colour cast that the camera's auto white balance removes from
+    the rendered pixels (0 = none): a bluish sky fill would otherwise turn skin grey-lavender."""
+    auto_exposure: tuple[float, float] = field(default=(0.4, 0.9), metadata=dict(min=0.0, max=4.0))
+    """Median light level on the rendered hand after the camera's auto exposure (1 = a white
+    surface in full light), uniform in this range; (0, 0) keeps the render's own light level."""
     color_view: bool = True
     """Make the colour camera's own view (`color`) and the colormap from it. False: no `color`
     (None); the colormap is made in the depth view with the same black-out rules (no depth, hidden
@@ -58,7 +65,7 @@ class ColorCameraConfig:
     loaders that only use `color_on_depth`."""
 
     def __post_init__(self):
-        for name in ("exposure_stops", "blur_sigma_px", "noise_sigma"):
+        for name in ("exposure_stops", "blur_sigma_px", "noise_sigma", "auto_exposure"):
             lo, hi = getattr(self, name)
             if hi < lo:
                 raise ValueError(f"{name}: upper bound {hi} below lower bound {lo}")
@@ -75,7 +82,9 @@ def sample_color_params(rng: np.random.Generator, config: ColorCameraConfig, wid
     misreg = bool(rng.random() < config.misregistration_prob)
     ang = rng.uniform(0, 2 * math.pi)
     rad = config.misregistration_px * math.sqrt(rng.random()) * px if misreg else 0.0
+    target = float(rng.uniform(*config.auto_exposure)) if config.auto_exposure[1] > 0 else 0.0
     return dict(
+        auto_exposure_target=target,
         exposure_stops=float(rng.uniform(*config.exposure_stops)),
         wb_gains=[float(rng.uniform(1 - wb, 1 + wb)), 1.0, float(rng.uniform(1 - wb, 1 + wb))],
         blur_sigma_px=float(rng.uniform(*config.blur_sigma_px) * px) if blur else 0.0,
@@ -84,18 +93,21 @@ def sample_color_params(rng: np.random.Generator, config: ColorCameraConfig, wid
     )
 
 
+def camera_gains(params: dict) -> np.ndarray:
+    """(3,) float64 gains on linear light: the sampled exposure times the white-balance jitter."""
+    return (2.0 ** params["exposure_stops"]) * np.asarray(params["wb_gains"], np.float64)
+
+
 def camera_lut(params: dict) -> np.ndarray:
-    """(256, 1, 3) uint8 table: sRGB in -> sRGB out after exposure and white-balance gains (one
-    cv2.LUT pass on an 8-bit image)."""
-    return gain_table((2.0 ** params["exposure_stops"]) * np.asarray(params["wb_gains"], np.float64))
+    """(256, 1, 3) uint8 table: sRGB in -> sRGB out after `camera_gains` (one cv2.LUT pass)."""
+    return gain_table(camera_gains(params))
 
 
-def expose(srgb: np.ndarray, params: dict) -> np.ndarray:
-    """Exposure, white balance, then blur: (H, W, 3) uint8 sRGB -> uint8 sRGB."""
-    out = cv2.LUT(srgb, camera_lut(params))
+def defocus(img: np.ndarray, params: dict) -> np.ndarray:
+    """The sampled Gaussian blur (defocus, motion) of a uint8 image, or the image itself."""
     if params["blur_sigma_px"] > 0:
-        out = cv2.GaussianBlur(out, (0, 0), params["blur_sigma_px"])
-    return out
+        return cv2.GaussianBlur(img, (0, 0), params["blur_sigma_px"])
+    return img
 
 
 # 256 equiprobable normal quantiles, rescaled to unit variance (tails end at 2.9 sigma): an
@@ -216,18 +228,19 @@ def _bbox(mask: np.ndarray) -> tuple[slice, slice] | None:
     return slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1)
 
 
-def _fill_holes_far(zc: np.ndarray, hole: np.ndarray, rig: Rig, box=None) -> np.ndarray:
+def _fill_holes_far(zc: np.ndarray, hole: np.ndarray, rig: Rig, box=None):
     """Depth for colour pixels the depth view never saw: the nearest known depth on the row, taken
     from the side where the uncovered (far) surface lies, else 1 m.
 
     The colour camera sits at -t_x from the depth camera, so near surfaces move by +t_x f / z and
-    uncover the background on their -t_x side: for t_x > 0 a hole's left neighbour is the far
-    surface. The value only decides where the fill image is sampled. Work is confined to the
-    holes' bounding box `box` (grown by the one column that holds the nearest known pixel).
+    uncover what lies behind them on their -t_x side: for t_x > 0 a hole's left neighbour is the
+    far surface. Work is confined to the holes' bounding box `box` (grown by the one column that
+    holds the nearest known pixel). Returns (filled depth, (rows, cols) of the holes).
     """
     box = box or _bbox(hole)
     if box is None:
-        return zc
+        empty = np.zeros(0, np.intp)
+        return zc, (empty, empty)
     w = zc.shape[1]
     rows, cols = box
     left = rig.t[0] >= 0
@@ -245,37 +258,83 @@ def _fill_holes_far(zc: np.ndarray, hole: np.ndarray, rig: Rig, box=None) -> np.
     vals[ok] = sub[hv[ok], src[ok] - c0]
     vals[np.isinf(vals)] = 1.0
     out = zc.copy()
-    out[rows][hv, hu + c0] = vals
-    return out
+    hv += rows.start
+    hu += c0
+    out[hv, hu] = vals
+    return out, (hv, hu)
 
 
-def warp_to_color_view(image: np.ndarray, depth_m: np.ndarray, rig: Rig, fill: np.ndarray | None = None):
-    """Depth-view image -> colour camera view.
+def _background_at_holes(out, background, rig: Rig, hv, hu, mx, my, rounds: int = 2) -> None:
+    """Colour pixels uncovered behind the foreground show the background: trace them back at the
+    background's own depth (found by fixed-point iteration from the far side's depth: the
+    background is smooth) and sample the background there, in place."""
+    color, depth = background
+    if not hv.size or not rig.rotation_is_identity:
+        return
+    ax, bx, ay, by, tz = _map_coefficients(rig.color, rig.depth, rig, True)
+    u, v = mx[hv, hu], my[hv, hu]
+    for _ in range(rounds):
+        z = cv2.remap(depth, u[None], v[None], cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)[0]
+        ok = z > 0
+        q = np.float32(1.0) / np.where(ok, z, np.float32(1.0))  # the depth-frame depth of that surface
+        u = np.where(ok, ax[0, hu] + bx[0, hu] * q, u).astype(np.float32)
+        v = np.where(ok, ay[hv, 0] + by[hv, 0] * q, v).astype(np.float32)
+    out[hv, hu] = cv2.remap(color, u[None], v[None], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
 
-    image: (H, W, C) depth view (any dtype cv2.remap takes); depth_m: (H, W) true z-depth of that
-    view; fill: (H, W, C) image of what lies behind the foreground (unoccluded background) or None.
-    Returns (colour-view image (Hc, Wc, C), colour-view depth (Hc, Wc) f32 with inf = unknown,
-    holes (hv, hu, sv, su): the filled colour pixels and the depth-view pixels they came from,
-    None (formerly the forward maps for `register_to_depth`, which now recomputes them in closed
-    form; `color_view_depth(..., return_forward=True)` still gives them)).
+
+def color_camera_view(
+    depth_m: np.ndarray,
+    rig: Rig,
+    background=None,
+    foreground=None,
+    tolerance_m: float = 0.01,
+):
+    """The colour camera's own image of a composite: (colour (Hc, Wc, 3) uint8, z-depth (Hc, Wc)
+    float32 of the colour view, inf where nothing known is seen).
+
+    depth_m: (H, W) the composite's true z-depth in the depth view (foreground where it won the
+    z-test, background elsewhere). background: None (black), or (colour (H, W, 3) uint8 sRGB,
+    depth (H, W) float32 m, 0 unknown) of the whole background in the depth view, also where the
+    foreground hides it. foreground: None, or (premultiplied linear RGB (h, w, 3) float32,
+    coverage (h, w) float32, z-depth (h, w) float32 with 0 = none, box (rows, cols)): the rendered
+    pixels inside `box` of the depth view.
+
+    Every colour pixel is traced back into the depth view at the depth of the surface it sees (the
+    composite depth splatted into the colour camera with a z-buffer) and the background and the
+    foreground are sampled there separately; the foreground only where the surface traced to IS
+    the foreground (its depth within `tolerance_m` + 2 %). So a background pixel beside the hand
+    never mixes in the hand's edge (which would draw a ghost outline one parallax away from the
+    hand), while the hand's own edge keeps its anti-aliased coverage. Pixels the depth view never
+    saw (uncovered behind the foreground) show the background at its own depth.
     """
     zc = color_view_depth(depth_m, rig)
-    forward = None
     hole = np.isinf(zc)
     box = _bbox(hole)
-    zfill = zc if box is None else _fill_holes_far(zc, hole, rig, box)
-    mx, my = _map_between(rig.color, rig.depth, zfill, rig, inverse=True)
-    out = cv2.remap(image, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    if box is None:
-        empty = np.zeros(0, np.intp)
-        return out, zc, (empty, empty, empty, empty), forward
-    hv, hu = nonzero2d(hole[box])
-    hv += box[0].start
-    hu += box[1].start
-    su = np.clip(np.rint(mx[hv, hu]).astype(np.intp), 0, image.shape[1] - 1)
-    sv = np.clip(np.rint(my[hv, hu]).astype(np.intp), 0, image.shape[0] - 1)
-    out[hv, hu] = (fill if fill is not None else image)[sv, su]
-    return out, zc, (hv, hu, sv, su), forward
+    zfill, (hv, hu) = _fill_holes_far(zc, hole, rig, box) if box is not None else (zc, (None, None))
+    mx, my, Z = _map_between(rig.color, rig.depth, zfill, rig, inverse=True, with_z=True)
+    if background is None:
+        out = np.zeros((rig.color.height, rig.color.width, 3), np.uint8)
+    else:
+        out = cv2.remap(background[0], mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        if hv is not None:
+            _background_at_holes(out, background, rig, hv, hu, mx, my)
+    if foreground is None:
+        return out, zc
+    fg, alpha, fg_depth, (rows, cols) = foreground
+    ox, oy = np.float32(cols.start or 0), np.float32(rows.start or 0)
+    bx, by = mx - ox, my - oy
+    traced = cv2.remap(fg_depth, bx, by, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    is_fg = (traced > 0) & (np.abs(traced - Z) <= np.float32(tolerance_m) + np.float32(0.02) * Z)
+    if hv is not None:
+        is_fg[hv, hu] = False  # the depth view never saw these: not the foreground it rendered
+    cbox = _bbox(is_fg)
+    if cbox is not None:
+        m = is_fg[cbox]
+        f = cv2.remap(fg, bx[cbox], by[cbox], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+        a = cv2.remap(alpha, bx[cbox], by[cbox], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+        lin = f + (np.float32(1.0) - a)[..., None] * srgb_to_linear(out[cbox])
+        np.copyto(out[cbox], linear_to_srgb(lin), where=m[..., None])
+    return out, zc
 
 
 def register_to_depth(
@@ -287,18 +346,14 @@ def register_to_depth(
     shift_px: tuple[float, float] = (0.0, 0.0),
     occlusion_test: bool = True,
     occlusion_tol_m: float = 0.02,
-    forward=None,
-    true_depth_m: np.ndarray | None = None,
 ) -> np.ndarray:
     """The colormap: colour sampled for every depth pixel with valid sensor depth, (H, W, 3) uint8.
 
     color: (Hc, Wc, 3) colour camera image; color_depth_m: (Hc, Wc) its z-depth (inf unknown);
     sensor_depth_m: (H, W) the depth the sensor reports (0 invalid -> black); shift_px: colour
-    sampling offset (misregistration), pixels of the colour image. forward and true_depth_m are
-    accepted for compatibility and unused: the maps of the sensor depth are recomputed exactly in
-    closed form (`_map_between`), which costs less than updating the true depth's maps.
+    sampling offset (misregistration), pixels of the colour image. The maps of the sensor depth
+    are computed exactly in closed form (`_map_between`).
     """
-    del forward, true_depth_m  # the closed-form maps cost less than updating reused ones
     z = sensor_depth_m
     bad = z <= 0
     mx, my, Z = _map_between(rig.depth, rig.color, z, rig, inverse=False, with_z=True)

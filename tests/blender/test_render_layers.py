@@ -81,6 +81,8 @@ def test_layer_keys_shapes_and_types(plane_noisy):
     for name, arr in layers.items():
         if name.startswith("mask_"):
             assert arr.dtype == bool and arr.shape == (H, W), name
+        elif name == "part":
+            assert arr.dtype == np.uint8 and arr.shape == (H, W)
         else:
             assert arr.dtype == np.float32, name
             assert arr.shape[:2] == (H, W), name

@@ -6,11 +6,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from generator.dataset.layers import JOINT_PARTS
 from generator.pipeline import annotate
 from generator.render.demo import demo_spec
 from generator.render.exr import read_layers
 from generator.render.launcher import BlenderJobError, run_render_job
 from generator.scene.spec import save_spec, spec_to_dict
+from handmodel import FINGERTIPS
 
 ENV = {"OMP_NUM_THREADS": "1"}
 
@@ -48,20 +50,24 @@ def test_every_camera_sees_hand_and_object(rendered):
         assert 0.1 < d.min() and d.max() < 1.2, cam.name  # the hand is in the SR300 range
 
 
-def test_visible_joints_project_into_the_hand_mask(rendered):
+def test_visible_joints_sit_on_their_own_rendered_skin(rendered):
+    """Every joint labelled visible projects onto the rendered skin of its own bones: at its exact
+    pixel, or (tips, which end their finger on the silhouette) within one pixel."""
     spec = rendered
-    inside, total = 0, 0
+    total, on_own, counts = 0, 0, []
     for cam in spec.cameras:
         layers = read_layers(Path(spec.output) / cam.name / "000000.exr")
         rec = annotate.sample_annotation(spec, 0, cam.name, layers, key="demo/x/00000000", seed=0, sex="male")
         px = np.rint(rec.joints_2d).astype(int)
-        # tips (X3) sit at the ends of the fingers, on the silhouette: allow one pixel
-        hand = np.pad(layers["mask_hand"], 1)
+        part = np.pad(layers["part"], 1)
         for j in np.flatnonzero(rec.visible):
             total += 1
-            inside += bool(hand[px[j, 1] : px[j, 1] + 3, px[j, 0] : px[j, 0] + 3].any())
-    assert total >= 20  # the grip hides many joints behind the can, but not most
-    assert inside / total >= 0.95, (inside, total)
+            u, v = px[j] + 1
+            r = 1 if j in FINGERTIPS else 0
+            on_own += bool(np.isin(part[v - r : v + r + 1, u - r : u + r + 1], list(JOINT_PARTS[j])).any())
+        counts.append(int(rec.visible.sum()))
+    assert total >= 20 and min(counts) >= 3  # the grip hides many joints behind the can, but not most
+    assert on_own == total
 
 
 def test_missing_texture_fails_naming_spec_and_field(tmp_path):

@@ -7,8 +7,16 @@ from test_scene_spec import make_spec
 
 import handmodel as hm
 from generator.compositing import labels
-from generator.dataset.annotation import OBJECT_OCCLUDED, OUTSIDE, SELF_OCCLUDED, VISIBLE, Annotation
-from generator.dataset.calibration import SR300_DEPTH, Intrinsics, project
+from generator.dataset.annotation import (
+    BACKGROUND_OCCLUDED,
+    OBJECT_OCCLUDED,
+    OUTSIDE,
+    SELF_OCCLUDED,
+    VISIBLE,
+    Annotation,
+)
+from generator.dataset.calibration import SR300_DEPTH, project
+from generator.dataset.layers import HAND_PARTS, JOINT_PARTS, MASK_HAND, MASK_OBJECT, PART_ARM, PART_NONE
 from generator.pipeline import annotate
 from generator.scene import cameras as cams
 from generator.scene.spec import CameraSpec, HandSpec, RenderSpec, SceneSpec
@@ -53,50 +61,87 @@ def test_camera_theta_reproduces_the_camera_frame_joints():
     np.testing.assert_allclose(hm.forward_kinematics(theta_cam, side="left"), pc[1], atol=1e-9)
 
 
-def _depth_map(H=60, W=80, value=0.5):
-    return np.full((H, W), value, np.float32)
+def _scene(intr, z=0.5):
+    """Joint M1 (middle PIP) on the optical axis at depth z, the others far outside the image."""
+    pts = np.tile([5.0, 5.0, z], (21, 1))
+    pts[10] = [0.0, 0.0, z]
+    H, W = intr.height, intr.width
+    return pts, project(pts, intr), np.zeros((H, W), np.uint8), np.zeros((H, W), np.uint8), np.zeros((H, W))
 
 
-def test_occlusion_codes():
-    intr = Intrinsics(100.0, 100.0, 40.0, 30.0, 80, 60)
-    pts = np.zeros((21, 3))
-    pts[:, 2] = 0.5
-    pts[:, 0] = np.linspace(-0.1, 0.1, 21)  # spread along x
-    px = project(pts, intr)
-    depth = _depth_map()
-    mask_obj = np.zeros_like(depth, bool)
-    codes = labels.occlusion(pts, px, depth, mask_obj)
-    assert (codes == VISIBLE).all()  # on the surface
-    depth[:, 40:] = 0.40  # something 10 cm in front of the right half
-    mask_obj[:, 60:] = True  # the right quarter of it is the object
-    codes = labels.occlusion(pts, px, depth, mask_obj)
-    u = np.rint(px[:, 0]).astype(int)
-    assert (codes[u < 39] == VISIBLE).all()
-    assert (codes[(u > 41) & (u < 59)] == SELF_OCCLUDED).all()
-    assert (codes[u > 61] == OBJECT_OCCLUDED).all()
-    # the object hides a joint even when its surface is within the tolerance
-    depth[:] = 0.495
-    codes = labels.occlusion(pts, px, depth, mask_obj)
-    assert (codes[u > 61] == OBJECT_OCCLUDED).all() and (codes[u < 59] == VISIBLE).all()
-    # within the tolerance counts as visible (joints lie inside the finger)
-    depth[:] = 0.485
-    assert (labels.occlusion(pts, px, depth) == VISIBLE).all()
-    depth[:] = 0.475
-    assert (labels.occlusion(pts, px, depth) == SELF_OCCLUDED).all()
-    assert (labels.occlusion(pts, px, depth, tolerance=0.03) == VISIBLE).all()
-    # empty background (0) never hides; outside the image and behind the camera are flagged
-    depth[:] = 0.0
-    assert (labels.occlusion(pts, px, depth) == VISIBLE).all()
-    far = pts.copy()
-    far[:, 0] += 1.0
-    assert (labels.occlusion(far, project(far, intr), depth) == OUTSIDE).all()
-    behind = pts * [1, 1, -1]
-    assert (labels.occlusion(behind, project(behind, intr), depth) == OUTSIDE).all()
+def test_a_joint_is_seen_where_its_own_skin_is():
+    intr = SR300_DEPTH.scaled(320, 240)
+    pts, px, part, mask, depth = _scene(intr)
+    u, v = np.rint(px[10]).astype(int)
+    own = sorted(JOINT_PARTS[10])  # the middle finger's proximal and intermediate segments
+    other = HAND_PARTS.index("ring-finger-phalanx-proximal") + 1
+
+    def code(p, m, d):
+        return int(labels.joint_occlusion(pts, px, p, m, d, intr)[10])
+
+    patch = (slice(v - 3, v + 4), slice(u - 3, u + 4))
+    part[patch], mask[patch], depth[patch] = own[0], MASK_HAND, 0.49  # its skin, 1 cm in front
+    assert code(part, mask, depth) == VISIBLE
+    part[patch] = other  # another finger right in front of it
+    assert code(part, mask, depth) == SELF_OCCLUDED
+    part[patch], mask[patch] = PART_NONE, MASK_OBJECT
+    assert code(part, mask, depth) == OBJECT_OCCLUDED
+    part[patch], mask[patch] = PART_NONE, 0  # a background surface composited in front
+    assert code(part, mask, depth) == BACKGROUND_OCCLUDED
+    part[patch], mask[patch], depth[patch] = own[1], MASK_HAND, 0.44  # own skin, but 6 cm in front
+    assert code(part, mask, depth) == SELF_OCCLUDED
+    # a tip on its silhouette: nothing in front of it (the background behind), its own skin 3 mm
+    # beside it counts; 10 mm beside it does not; another finger at its pixel hides it whatever
+    # lies beside it
+    part[:], mask[:], depth[:] = PART_NONE, 0, 0.9
+    dx = int(round(0.003 * intr.fx / 0.5))
+    part[v, u + dx], depth[v, u + dx] = own[0], 0.49
+    assert code(part, mask, depth) == VISIBLE
+    part[v, u], depth[v, u] = other, 0.45
+    assert code(part, mask, depth) == SELF_OCCLUDED
+    part[v, u], depth[v, u] = PART_NONE, 0.9
+    part[v, u + dx] = PART_NONE
+    part[v, u + int(round(0.010 * intr.fx / 0.5))] = own[0]
+    assert code(part, mask, depth) == BACKGROUND_OCCLUDED
+    # the window is metric: at 640x480 the same 3 mm is twice the pixels
+    big = SR300_DEPTH.scaled(640, 480)
+    p2, x2, part2, mask2, depth2 = _scene(big)
+    u2, v2 = np.rint(x2[10]).astype(int)
+    depth2[:] = 0.9
+    part2[v2, u2 + int(round(0.003 * big.fx / 0.5))] = own[0]
+    depth2[v2, u2 + int(round(0.003 * big.fx / 0.5))] = 0.49
+    assert int(labels.joint_occlusion(p2, x2, part2, mask2, depth2, big)[10]) == VISIBLE
+    # joints outside the image or behind the camera
+    codes = labels.joint_occlusion(pts * [1, 1, -1], px, part, mask, depth, intr)
+    assert (codes == OUTSIDE).all()
+
+
+def test_the_wrist_counts_the_arm_and_the_palm_as_its_skin():
+    assert PART_ARM in JOINT_PARTS[0] and HAND_PARTS.index("wrist") + 1 in JOINT_PARTS[0]
+    tip_parts = {HAND_PARTS[k - 1] for k in JOINT_PARTS[8]}
+    assert tip_parts == {"index-finger-phalanx-distal", "index-finger-tip"}
+
+
+def test_hand_visible_share_counts_what_the_composite_still_shows():
+    hand = np.zeros((10, 10), bool)
+    hand[2:8, 2:8] = True
+    part = np.where(hand, 7, 0).astype(np.uint8)
+    assert labels.hand_visible_share(part, hand) == 1.0
+    part[2:5, 2:8] = 0  # the top half hidden by the background
+    assert labels.hand_visible_share(part, hand) == 0.5
+    part[5:8, 2:8] = PART_ARM  # the arm does not count as the hand
+    assert labels.hand_visible_share(part, hand) == 0.0
+
+
+def _empty_layers(h=240, w=320):
+    m = np.zeros((h, w), bool)
+    return {"depth": np.zeros((h, w), np.float32), "part": np.zeros((h, w), np.uint8), "mask_hand": m,
+            "mask_forearm": m, "mask_object": m}  # fmt: skip
 
 
 def test_sample_annotation_round_trips_through_its_json():
     spec = make_spec(frames=2)
-    layers = {"depth": np.zeros((240, 320), np.float32), "mask_object": np.zeros((240, 320), bool)}
+    layers = _empty_layers()
     ann = annotate.sample_annotation(spec, 1, "chest", layers, key="s/chest/00000001", seed=3, sex="female")
     back = Annotation.from_json(ann.to_json())
     np.testing.assert_allclose(back.joints_3d, ann.joints_3d, atol=5e-7)
@@ -109,7 +154,7 @@ def test_sample_annotation_round_trips_through_its_json():
 
 def test_annotation_refuses_malformed_fields():
     spec = make_spec(frames=1)
-    layers = {"depth": np.zeros((240, 320), np.float32)}
+    layers = _empty_layers()
     ann = annotate.sample_annotation(spec, 0, "chest", layers, key="s/chest/00000000", seed=3, sex="male")
     data = ann.to_dict()
     with pytest.raises(ValueError, match="joints_3d.*shape"):

@@ -27,7 +27,8 @@ def clean_config(**sections) -> CompositeConfig:
         "sensor": {"enabled": False},
         "color": {
             "exposure_stops": [0.0, 0.0], "white_balance_jitter": 0.0, "blur_prob": 0.0,
-            "noise_sigma": [0.0, 0.0], "misregistration_prob": 0.0,
+            "noise_sigma": [0.0, 0.0], "misregistration_prob": 0.0, "auto_white_balance": 0.0,
+            "auto_exposure": [0.0, 0.0],
         },
     }  # fmt: skip
     for k, v in sections.items():
@@ -113,7 +114,8 @@ def constructed_case():
     layers = dict(
         combined=albedo * light, albedo=albedo, diffuse_light=light, glossy_color=f3, glossy_light=f3,
         emission=f3, depth=z, normal=normal, uv=np.zeros((H, W, 2), np.float32), mask_hand=np.zeros_like(m),
-        mask_forearm=np.zeros_like(m), mask_object=m, alpha=m.astype(np.float32),
+        mask_forearm=np.zeros_like(m), mask_object=m, part=np.zeros((H, W), np.uint8),
+        alpha=m.astype(np.float32),
     )  # fmt: skip
     # background: colour encodes its own pixel coordinates; depth 0.4 m (in front of the plane)
     # in the top half, 1.0 m elsewhere

@@ -154,6 +154,33 @@ def test_validate_checks_annotation_ranges(copy, capsys):
     assert capsys.readouterr().out == out  # the same lines in the same order from two processes
 
 
+def test_validate_names_a_sample_whose_images_moved_under_its_labels(copy, capsys):
+    """The labels of a sample stay; its images shift by 6 pixels (as a misaligned export or a
+    wrong crop would leave them). Every label is still self-consistent, only the pixels disagree."""
+
+    def shift(images, ann):
+        for name in ("color_on_depth", "depth", "mask"):
+            images[name] = np.roll(images[name], (6, 6), axis=(0, 1))
+
+    assert validate_cli.main([str(copy), "--quiet"]) == 0
+    tar = _rewrite_one(copy, KEY, shift)
+    assert validate_cli.main([str(copy), "--quiet"]) == 1
+    out = capsys.readouterr().out
+    named = {line.split("]")[0] for line in out.splitlines()}
+    assert named == {f"PROBLEM {tar} [{KEY}"}  # that sample and no other
+    assert "is labelled visible but the mask shows background there" in out
+
+
+def test_validate_checks_the_depth_at_visible_joints(copy, capsys):
+    def deeper(images, ann):  # the surface at every joint 5 cm behind it: the joints float in front
+        images["depth"][(images["mask"] > 0) & (images["depth"] > 0)] += 50
+
+    tar = _rewrite_one(copy, KEY, deeper)
+    assert validate_cli.main([str(copy), "--quiet"]) == 1
+    out = capsys.readouterr().out
+    assert f"{tar} [{KEY}]: joint" in out and "but the depth at its pixel is" in out
+
+
 def test_validate_checks_kinematic_consistency(copy, capsys):
     def move_tip(images, ann):  # 2D still consistent, 3D no longer the skeleton's
         j = np.asarray(ann["joints_3d"])

@@ -16,9 +16,8 @@ from generator.sensor import (
     quantize_native,
     register_to_depth,
     simulate_depth,
-    warp_to_color_view,
 )
-from generator.sensor.color import add_noise, camera_lut, color_view_depth
+from generator.sensor.color import add_noise, camera_lut, color_camera_view, color_view_depth
 
 W, H = 320, 240
 INTR = SR300_DEPTH.scaled(W, H)
@@ -176,7 +175,7 @@ def test_color_view_depth_of_a_plane_and_round_trip_registration():
     # a smooth image survives depth view -> colour view -> colormap, and hand-computed pixels agree
     yy, xx = np.mgrid[0:H, 0:W]
     img = np.stack([xx * 255 // W, yy * 255 // H, (xx + yy) * 255 // (W + H)], -1).astype(np.uint8)
-    color, zc, _, _ = warp_to_color_view(img, plane, rig)
+    color, zc = color_camera_view(plane, rig, (img, plane))
     back = register_to_depth(color, zc, plane, rig)
     seen = back.any(-1)
     assert seen[H // 2, W // 2] and 0.5 < seen.mean() < 0.8  # the colour camera sees less (f 617 vs 476)
@@ -196,7 +195,7 @@ def test_colormap_blacks_out_pixels_hidden_in_the_colour_view():
     rig = Rig.sr300(W, H)
     depth = box_scene(z_box=0.3, z_wall=1.0)
     img = np.full((H, W, 3), 200, np.uint8)
-    color, zc, _, fwd = warp_to_color_view(img, depth, rig)
+    color, zc = color_camera_view(depth, rig, (img, depth))
     on = register_to_depth(color, zc, depth, rig, occlusion_test=True)
     off = register_to_depth(color, zc, depth, rig, occlusion_test=False)
     hidden = (on.sum(-1) == 0) & (off.sum(-1) > 0)
@@ -227,18 +226,3 @@ def test_config_is_validated():
         from_dict(SR300Config, {"min_depth_m": 1.0, "max_depth_m": 0.5})
     with pytest.raises(ConfigError, match="baseline"):
         from_dict(SR300Config, {"projector_offset_x_m": 0.0})
-
-
-def test_colormap_from_reused_maps_matches_the_exact_one():
-    rig = Rig.sr300(W, H)
-    depth = box_scene(z_box=0.4, z_wall=0.9)
-    yy, xx = np.mgrid[0:H, 0:W]
-    img = np.stack([xx * 255 // W, yy * 255 // H, np.full_like(xx, 90)], -1).astype(np.uint8)
-    color, zc, _, fwd = warp_to_color_view(img, depth, rig)
-    k, _ = simulate_depth(depth, intr=INTR, rng=np.random.default_rng(5), config=SR300Config())
-    sensor = (k * 0.000125).astype(np.float32)
-    exact = register_to_depth(color, zc, sensor, rig)
-    fast = register_to_depth(color, zc, sensor, rig, forward=fwd, true_depth_m=depth)
-    diff = np.abs(exact.astype(int) - fast).max(-1)
-    assert (diff <= 2).mean() > 0.995
-    assert np.array_equal(exact.any(-1), fast.any(-1)) or (exact.any(-1) != fast.any(-1)).mean() < 0.002

@@ -85,8 +85,8 @@ def test_raw_sample_round_trip_and_deterministic_npz():
     assert a["layers.npz"] == b["layers.npz"]
     back, dec_ann = codec.decode_raw_sample(a)
     assert set(back) == set(layers)
-    for k, v in layers.items():  # stored as the layer contract's float32 / bool
-        want = np.float32 if v.dtype.kind == "f" else bool
+    for k, v in layers.items():  # stored as the layer contract's float32 / bool / uint8
+        want = {"f": np.float32, "b": bool, "u": np.uint8}[v.dtype.kind]
         assert back[k].dtype == want and np.array_equal(back[k], v.astype(want)), k
     with np.load(__import__("io").BytesIO(a["layers.npz"])) as z:  # plain numpy reads it too
         assert z["depth"].dtype == np.float32

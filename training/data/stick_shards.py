@@ -21,10 +21,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from generator.compositing.labels import occlusion
+from generator.compositing.labels import joint_occlusion
 from generator.dataset.annotation import VISIBLE, Annotation, toolkit_version
 from generator.dataset.calibration import SR300_DEPTH, SR300_DEPTH_RANGE_M, Rig, project
 from generator.dataset.codec import encode_raw_sample, encode_sample
+from generator.dataset.layers import bone_part
 from generator.dataset.shards import RAW_DIR, SHARDS_DIR, ShardWriter, write_manifest
 from handmodel import DEFAULT_BONE_LENGTHS, PARENTS, ROOT, forward_kinematics, sample_in_limits
 
@@ -54,35 +55,38 @@ def sample_pose(rng: np.random.Generator, side: str = "left") -> tuple[np.ndarra
     return theta, j0 + theta[:3]
 
 
-def hand_spheres(joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Spheres (centres (N, 3), radii (N,)) along every bone and over the palm."""
-    centres, radii = [], []
+def hand_spheres(joints: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Spheres (centres (N, 3), radii (N,), part ids (N,)) along every bone and over the palm."""
+    centres, radii, parts = [], [], []
 
-    def segment(a, b, ra, rb):
+    def segment(a, b, ra, rb, part):
         n = max(2, int(np.linalg.norm(b - a) / 0.003))
         t = np.linspace(0, 1, n)[:, None]
         centres.append(a + t * (b - a))
         radii.append(ra + t[:, 0] * (rb - ra))
+        parts.append(np.full(n, part, np.uint8))
 
     for j in range(1, 21):
         p = PARENTS[j]
         k = (j - 1) % 4  # 0 = the finger's first bone
-        segment(joints[p], joints[j], 0.011 - 0.0012 * k, 0.0095 - 0.0012 * k)
-    knuckles = joints[[5, 9, 13, 17]]
+        segment(joints[p], joints[j], 0.011 - 0.0012 * k, 0.0095 - 0.0012 * k, bone_part(p, j))
+    knuckles = [5, 9, 13, 17]
     for s in np.linspace(0, 3, 10):
         i = min(int(s), 2)
-        q = knuckles[i] + (s - i) * (knuckles[i + 1] - knuckles[i])
-        segment(joints[0], q, 0.013, 0.011)
-    return np.concatenate(centres), np.concatenate(radii)
+        q = joints[knuckles[i]] + (s - i) * (joints[knuckles[i + 1]] - joints[knuckles[i]])
+        segment(joints[0], q, 0.013, 0.011, bone_part(0, knuckles[int(round(s))]))
+    return np.concatenate(centres), np.concatenate(radii), np.concatenate(parts)
 
 
-def render_spheres(centres: np.ndarray, radii: np.ndarray, intr) -> tuple[np.ndarray, np.ndarray]:
-    """Z-buffered spheres -> (depth (H, W) m, 0 where empty; shading (H, W) = normal . view)."""
+def render_spheres(centres: np.ndarray, radii: np.ndarray, parts: np.ndarray, intr):
+    """Z-buffered spheres -> (depth (H, W) m, 0 where empty; shading (H, W) = normal . view;
+    part ids (H, W) uint8 of the nearest sphere, 0 where empty)."""
     h, w = intr.height, intr.width
     depth = np.full((h, w), np.inf)
     shade = np.zeros((h, w))
+    part = np.zeros((h, w), np.uint8)
     uv = project(centres, intr)
-    for (u, v), c, r in zip(uv, centres, radii):
+    for (u, v), c, r, k in zip(uv, centres, radii, parts):
         pr = intr.fx * r / c[2]
         x0, x1 = int(max(0, np.floor(u - pr))), int(min(w, np.ceil(u + pr) + 1))
         y0, y1 = int(max(0, np.floor(v - pr))), int(min(h, np.ceil(v + pr) + 1))
@@ -93,12 +97,13 @@ def render_spheres(centres: np.ndarray, radii: np.ndarray, intr) -> tuple[np.nda
         inside = d2 < r * r
         dz = np.sqrt(np.maximum(r * r - d2, 0))
         z = c[2] - dz
-        win_d, win_s = depth[y0:y1, x0:x1], shade[y0:y1, x0:x1]
+        win_d, win_s, win_p = depth[y0:y1, x0:x1], shade[y0:y1, x0:x1], part[y0:y1, x0:x1]
         closer = inside & (z < win_d)
         win_d[closer] = z[closer]
         win_s[closer] = dz[closer] / r
+        win_p[closer] = k
     depth[~np.isfinite(depth)] = 0.0
-    return depth, shade
+    return depth, shade, part
 
 
 def _background(rng: np.random.Generator, h: int, w: int):
@@ -114,7 +119,7 @@ def _background(rng: np.random.Generator, h: int, w: int):
 
 def draw_view(joints: np.ndarray, intr, rng_bg: np.random.Generator, skin: np.ndarray):
     """-> (depth mm uint16, colour uint8 RGB, mask uint8) of one camera."""
-    hd, shade = render_spheres(*hand_spheres(joints), intr)
+    hd, shade, _ = render_spheres(*hand_spheres(joints), intr)
     bg_d, bg_c = _background(rng_bg, intr.height, intr.width)
     hand = (hd > 0) & (hd < bg_d)
     depth = np.where(hand, hd, bg_d)
@@ -128,7 +133,7 @@ def draw_view(joints: np.ndarray, intr, rng_bg: np.random.Generator, skin: np.nd
 def raw_layers(joints: np.ndarray, intr, skin: np.ndarray) -> dict[str, np.ndarray]:
     """The render layers (`generator.dataset.layers`) of the
     hand alone (no background: the compositor adds one): linear albedo x diffuse light."""
-    hd, shade = render_spheres(*hand_spheres(joints), intr)
+    hd, shade, part = render_spheres(*hand_spheres(joints), intr)
     hand = hd > 0
     h, w = hd.shape
     albedo = np.where(hand[..., None], (skin / 255.0) ** 2.2, 0.0).astype(np.float32)
@@ -149,6 +154,7 @@ def raw_layers(joints: np.ndarray, intr, skin: np.ndarray) -> dict[str, np.ndarr
         "mask_hand": hand,
         "mask_forearm": np.zeros((h, w), bool),
         "mask_object": np.zeros((h, w), bool),
+        "part": part,
         "alpha": hand.astype(np.float32),
     }
 
@@ -171,14 +177,16 @@ def make_sample(
     in_color = joints @ np.asarray(rig.R).T + np.asarray(rig.t)
     _, color, _ = draw_view(in_color, rig.color, np.random.default_rng(bg_seed), skin)
     uv = project(joints, rig.depth)
-    hand_depth, _ = render_spheres(*hand_spheres(joints), rig.depth)
+    hand_depth, _, part = render_spheres(*hand_spheres(joints), rig.depth)
+    codes = joint_occlusion(joints, uv, part, (part > 0).astype(np.uint8), hand_depth, rig.depth)
     scene, frame = f"stick{index // 8:04d}", index % 8
     key = f"{scene}/cam0/{frame:08d}"
     ann = Annotation(
         key=key,
         joints_3d=joints,
         joints_2d=uv,
-        visible=occlusion(joints, uv, hand_depth) == VISIBLE,
+        visible=codes == VISIBLE,
+        occlusion=codes,
         theta=theta,
         theta_world=theta,  # the world is the camera frame here
         bone_lengths=DEFAULT_BONE_LENGTHS,
