@@ -3,8 +3,8 @@
     python benchmarks/bench_render.py            # full figures (about 20 min on 2 busy cores)
     python benchmarks/bench_render.py --quick    # reduced (320x240, fewer frames; a few minutes)
 
-Scene: the demo scene (`generator.render.cli.demo_spec`): WebXR hand with the subsurface skin,
-the procedural forearm, a textured can, the studio HDRI and one area light, 13 layers written per
+Scene: the demo scene (`generator.render.demo.demo_spec`): WebXR hand with the subsurface skin,
+the arm, a textured can, the studio HDRI and one area light, 13 layers written per
 (frame, camera) as a multilayer EXR plus the raw preview PNG.
 
 Figures:
@@ -18,7 +18,12 @@ Figures:
 - the naive ways, as ratios against the job (draft, 320x240, same frames): a new process per
   frame (`naive_process_ratio`), and one process rendering without persistent data
   (`naive_nopersist_ratio`). Ratios compare wall time per (frame, camera), including process
-  start and scene build, amortised over the frames rendered.
+  start and scene build, amortised over the frames rendered;
+- the colour view both ways (standard preset, the same job): CPU-s of rendering the colour camera
+  (`render.color_camera`) per (frame, camera) beside the depth camera's render, and the
+  compositor's colour-view stage when it composites the rendered view and when it warps the
+  depth view instead (`color_view_render_ms`, `color_view_warp_ms`), with the CPU-s per sample of
+  each way (render + composite).
 """
 
 from __future__ import annotations
@@ -155,13 +160,59 @@ def bench_naive(folder: Path, frames: int) -> None:
     figure("render_naive_nopersist_ratio_wall", nopersist["wall"] / ours["wall"], "x")
 
 
+def bench_color_view(folder: Path, resolutions, frames: int, cameras, composites: int = 8) -> None:
+    import numpy as np
+
+    from generator.compositing.bank import AugmentationBank
+    from generator.compositing.compositor import composite
+    from generator.compositing.synthetic import write_bank
+    from generator.dataset.layers import validate_layers
+    from generator.render.exr import read_layers
+
+    bank_dirs = write_bank(folder / "bank", seed=0, textures=4, skins=4, backgrounds=2, captured=False)
+    bank = AugmentationBank.from_folders(**bank_dirs)
+    for w, h in resolutions:
+        spec = scene(folder, frames, (w, h), "standard", cameras, color_camera=True)
+        output = run_render_job(save_spec(spec, folder / f"spec_color_{w}.json"))
+        rows = re.findall(r"^TIMING frame \S+ (\S+) ([\d.]+) ([\d.]+)$", output, re.M)
+        depth_cpu = [float(c) for name, _, c in rows if not name.endswith("_color")][1:]
+        color_cpu = [float(c) for name, _, c in rows if name.endswith("_color")][1:]
+        warp, rendered = [], []
+        for cam in cameras:
+            for f in spec.frame_numbers():
+                L = validate_layers(read_layers(Path(spec.output) / cam / f"{f:06d}.exr"))
+                C = validate_layers(read_layers(Path(spec.output) / cam / f"{f:06d}_color.exr"))
+                for k in range(composites + 2):  # two to warm the caches
+                    t_w, t_r = {}, {}
+                    composite(L, seed=k, bank=bank, timings=t_w)
+                    composite(L, seed=k, bank=bank, color_layers=C, timings=t_r)
+                    if k >= 2:
+                        warp.append(t_w["color_view"])
+                        rendered.append(t_r["color_view"])
+        tag = f"{w}x{h}"
+        d, c = mean(depth_cpu), mean(color_cpu)
+        tw, tr = 1000 * float(np.median(warp)), 1000 * float(np.median(rendered))
+        print(
+            f"colour view {tag} (standard): depth camera render {d:.2f} CPU-s, colour camera render "
+            f"{c:.2f} CPU-s per (frame, camera); colour view stage warped {tw:.1f} ms, from the render "
+            f"{tr:.1f} ms; per sample render + colour view: warp {d + tw / 1000:.2f} CPU-s, "
+            f"rendered {d + c + tr / 1000:.2f} CPU-s ({(d + c + tr / 1000) / (d + tw / 1000):.2f}x)",
+            flush=True,
+        )
+        figure(f"color_camera_render_{tag}_cpu_s", c, "cpu-s")
+        figure(f"depth_camera_render_{tag}_cpu_s", d, "cpu-s")
+        figure(f"color_view_warp_{tag}_ms", tw, "ms")
+        figure(f"color_view_render_{tag}_ms", tr, "ms")
+        figure(f"color_view_rendered_over_warp_{tag}", (d + c + tr / 1000) / (d + tw / 1000), "x")
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="reduced run for `make bench`")
     p.add_argument("--full", action="store_true", help="full run (the default)")
-    p.add_argument("--only", default="", help="comma list of parts: presets,memory,naive")
+    p.add_argument("--only", default="", help="comma list of parts: presets,memory,naive,color")
     args = p.parse_args(argv)
-    parts = set(filter(None, args.only.split(","))) or {"presets", "memory", "naive"}
+    parts = set(filter(None, args.only.split(","))) or {"presets", "memory", "naive", "color"}
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # the render jobs inherit it
     with tempfile.TemporaryDirectory(prefix="bench_render_") as tmp:
         folder = Path(tmp)
@@ -180,6 +231,11 @@ def main(argv=None) -> int:
             bench_memory(folder, (5, 20) if args.quick else (20, 200))
         if "naive" in parts:
             bench_naive(folder, 3 if args.quick else 10)
+        if "color" in parts:
+            if args.quick:
+                bench_color_view(folder, [(320, 240)], 2, ("head_centre",), composites=3)
+            else:
+                bench_color_view(folder, [(320, 240), (640, 480)], 2, ("head_centre", "chest"))
     return 0
 
 

@@ -9,6 +9,7 @@ Per (frame, camera) it writes, in the spec's output folder,
 
     {out}/{camera}/{frame:06d}.exr        multilayer EXR (generator.render.exr.read_layers)
     {out}/{camera}/{frame:06d}_raw.png    the render over SynthHands green (14, 255, 14)
+    {out}/{camera}/{frame:06d}_color.exr  with `render.color_camera`: the SR300 colour camera
 
 first into `{out}/{camera}/.partial/`, renamed into place only when both files are complete. A
 failure prints `render_job: SPEC: reason` on stderr, removes the partial files and exits 1.
@@ -86,27 +87,30 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
     for t, frame in enumerate(numbers):
         built.pose_frame(t)
         for ci, name in enumerate(names):
-            t1, c1 = time.perf_counter(), time.process_time()
-            partial = out / name / ".partial"
-            partial.mkdir(parents=True, exist_ok=True)
-            stem = frame_stem(frame)
-            built.scene.camera = built.cameras[name]
-            built.scene.frame_current = frame
-            built.scene.cycles.seed = render_seed(spec.seed, frame, ci)
-            built.outputs.point_to(str(partial), stem)
-            bpy.ops.render.render(write_still=False)
-            produced = [(partial / f"{stem}.exr", out / name / f"{stem}.exr")]
-            if spec.render.raw_preview:
-                produced.append((partial / f"{stem}_raw.png", out / name / f"{stem}_raw.png"))
-            for src, _ in produced:
-                if not src.is_file() or src.stat().st_size == 0:
-                    raise RuntimeError(f"Blender wrote no {src.name} for frame {frame}, camera {name}")
-            for src, dst in produced:
-                os.replace(src, dst)
-            count += 1
-            wall, cpu = time.perf_counter() - t1, time.process_time() - c1
-            print(f"TIMING frame {frame} {name} {wall:.4f} {cpu:.4f}", flush=True)
-            print(f"RSS {count} {peak_rss_kb()}", flush=True)
+            views = [(name, built.cameras[name], frame_stem(frame))]
+            if name in built.color_cameras:
+                views.append((f"{name} color", built.color_cameras[name][0], f"{frame_stem(frame)}_color"))
+            for label, camera, stem in views:
+                t1, c1 = time.perf_counter(), time.process_time()
+                partial = out / name / ".partial"
+                partial.mkdir(parents=True, exist_ok=True)
+                built.scene.camera = camera
+                built.scene.frame_current = frame
+                built.scene.cycles.seed = render_seed(spec.seed, frame, ci)
+                built.outputs.point_to(str(partial), stem)
+                bpy.ops.render.render(write_still=False)
+                produced = [(partial / f"{stem}.exr", out / name / f"{stem}.exr")]
+                if spec.render.raw_preview:
+                    produced.append((partial / f"{stem}_raw.png", out / name / f"{stem}_raw.png"))
+                for src, _ in produced:
+                    if not src.is_file() or src.stat().st_size == 0:
+                        raise RuntimeError(f"Blender wrote no {src.name} for frame {frame}, camera {label}")
+                for src, dst in produced:
+                    os.replace(src, dst)
+                count += 1
+                wall, cpu = time.perf_counter() - t1, time.process_time() - c1
+                print(f"TIMING frame {frame} {label.replace(' ', '_')} {wall:.4f} {cpu:.4f}", flush=True)
+                print(f"RSS {count} {peak_rss_kb()}", flush=True)
     return count
 
 

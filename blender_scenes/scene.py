@@ -17,6 +17,7 @@ from blender_scenes import materials
 from blender_scenes.compositor import Outputs, enable_passes
 from blender_scenes.convention import blender_camera_matrix, blender_lens
 from blender_scenes.hand_rig import HandRig, build_arm, set_arm_vertices
+from generator.dataset.calibration import Intrinsics, Rig
 from generator.dataset.layers import PART_ARM, PASS_INDEX
 from generator.scene import arm
 from generator.scene.spec import PRESETS, SceneSpec, arm_geometry, hand_frames, object_world_poses
@@ -209,17 +210,16 @@ class BuiltScene:
             )
             materials.assign(self.object, mat)
             self.object.pass_index = PASS_INDEX["object"]
-        self.cameras = {}
+        self.cameras, self.color_cameras = {}, {}
         width, height = spec.resolution()
         for cam in spec.cameras:
-            data = bpy.data.cameras.new(cam.name)
-            lens = blender_lens(cam.intrinsics, width, height)
-            for key in ("lens", "sensor_width", "sensor_height", "sensor_fit", "shift_x", "shift_y"):
-                setattr(data, key, lens[key])
-            data.clip_start, data.clip_end = 0.01, 20.0
-            obj = bpy.data.objects.new(cam.name, data)
-            scene.collection.objects.link(obj)
-            self.cameras[cam.name] = obj
+            self.cameras[cam.name] = _camera(scene, cam.name, cam.intrinsics, width, height)
+            if spec.render.color_camera:
+                rig = Rig.sr300(width, height, depth=Intrinsics(*cam.intrinsics, width, height))
+                self.color_cameras[cam.name] = (
+                    _camera(scene, f"{cam.name}.color", rig.color.params, width, height),
+                    rig.color_from_depth,
+                )
         r = spec.render
         denoise = PRESETS[r.preset] if r.denoise else None
         self.outputs = Outputs(scene, denoise=denoise, exr_half=r.exr_half, raw_preview=r.raw_preview)
@@ -237,7 +237,21 @@ class BuiltScene:
             pose[:3, :3] *= self.spec.object.scale
             self.object.matrix_world = Matrix(pose.tolist())
         for cam in self.spec.cameras:
-            self.cameras[cam.name].matrix_world = Matrix(
-                blender_camera_matrix(cam.extrinsics_array[t].tolist())
-            )
+            E = cam.extrinsics_array[t]
+            self.cameras[cam.name].matrix_world = Matrix(blender_camera_matrix(E.tolist()))
+            if cam.name in self.color_cameras:
+                obj, color_from_depth = self.color_cameras[cam.name]
+                obj.matrix_world = Matrix(blender_camera_matrix((color_from_depth @ E).tolist()))
         return joints
+
+
+def _camera(scene, name: str, intrinsics, width: int, height: int):
+    """A Blender camera object with OpenCV intrinsics (fx, fy, cx, cy) at width x height."""
+    data = bpy.data.cameras.new(name)
+    lens = blender_lens(intrinsics, width, height)
+    for key in ("lens", "sensor_width", "sensor_height", "sensor_fit", "shift_x", "shift_y"):
+        setattr(data, key, lens[key])
+    data.clip_start, data.clip_end = 0.01, 20.0
+    obj = bpy.data.objects.new(name, data)
+    scene.collection.objects.link(obj)
+    return obj

@@ -202,19 +202,24 @@ def _texture_uv(L: dict, region) -> tuple[np.ndarray, np.ndarray]:
     return uv, np.minimum(a, 1.0)
 
 
-def _retexture_object(L, color, lum, rng, bank, cfg: ObjectTextureConfig, rendered):
+def _object_params(rng, bank, cfg: ObjectTextureConfig) -> dict | None:
+    """The object re-texturing draws (texture, scale, rotation, offset, hue), or None when off."""
     if not cfg.enabled or not bank.textures:
         return None
-    p = dict(
+    return dict(
         texture=int(rng.integers(len(bank.textures))),
         scale=float(math.exp(rng.uniform(math.log(cfg.scale[0]), math.log(cfg.scale[1])))),
         rotation_deg=float(rng.uniform(-cfg.rotation_deg, cfg.rotation_deg)),
         offset=[float(x) for x in rng.random(2)] if cfg.random_offset else [0.0, 0.0],
         hue_deg=float(rng.uniform(-cfg.hue_deg, cfg.hue_deg)),
     )
-    region = _bbox(L["mask_object"])
+
+
+def _retexture_object(L, color, lum, p: dict | None, bank, rendered) -> None:
+    """Object pixels take bank texture p["texture"] through their UVs (in place)."""
+    region = None if p is None else _bbox(L["mask_object"])
     if region is None:
-        return p
+        return
     uv, coverage = _texture_uv(L, region)
     tex = sample_texture(
         uv, bank.texture(p["texture"]), scale=p["scale"], rotation_deg=p["rotation_deg"], offset=p["offset"],
@@ -223,7 +228,6 @@ def _retexture_object(L, color, lum, rng, bank, cfg: ObjectTextureConfig, render
         tex = cv2.transform(tex, hue_matrix(p["hue_deg"]))
         np.maximum(tex, 0, out=tex)
     _apply_region(color, lum, L["mask_object"], region, tex * coverage, L, rendered)
-    return p
 
 
 def _masked_mean(img: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -231,12 +235,18 @@ def _masked_mean(img: np.ndarray, mask: np.ndarray) -> np.ndarray:
     return np.array(cv2.mean(img, mask=mask.view(np.uint8))[:3])
 
 
-def _swap_skin(L, color, lum, rng, bank, cfg: SkinConfig, rendered):
-    """The hand takes a bank skin through its UVs; the arm (its own UVs) keeps its albedo scaled by
-    the new over the old skin colour where the hand meets it (the wrist's part), so the two match."""
+def _skin_params(rng, bank, cfg: SkinConfig) -> dict | None:
     if not cfg.enabled or not bank.skins:
         return None
-    p = dict(skin=int(rng.integers(len(bank.skins))))
+    return dict(skin=int(rng.integers(len(bank.skins))))
+
+
+def _swap_skin(L, color, lum, p: dict | None, bank, rendered, arm_ratio=None):
+    """The hand takes bank skin p["skin"] through its UVs; the arm (its own UVs) keeps its albedo
+    scaled by the new over the old skin colour where the hand meets it (the wrist's part), so the
+    two match. Returns that ratio (3,) (pass it back for another view of the same render)."""
+    if p is None:
+        return None
     skin = bank.skin(p["skin"])
     hand = _bbox(L["mask_hand"])
     new_mean = skin.reshape(-1, 3).mean(axis=0)
@@ -254,11 +264,12 @@ def _swap_skin(L, color, lum, rng, bank, cfg: SkinConfig, rendered):
     arm = _bbox(L["mask_forearm"])
     if arm is not None:
         alb = L["albedo"][arm]
-        if old_mean is None:
-            old_mean = _masked_mean(alb, L["mask_forearm"][arm])
-        ratio = (new_mean / np.maximum(old_mean, 1e-4)).astype(np.float32)
-        _apply_region(color, lum, L["mask_forearm"], arm, alb * ratio, L, rendered)
-    return p
+        if arm_ratio is None:
+            if old_mean is None:
+                old_mean = _masked_mean(alb, L["mask_forearm"][arm])
+            arm_ratio = (new_mean / np.maximum(old_mean, 1e-4)).astype(np.float32)
+        _apply_region(color, lum, L["mask_forearm"], arm, alb * arm_ratio, L, rendered)
+    return arm_ratio
 
 
 def _background(L, rng, bank, cfg: BackgroundConfig, intr: Intrinsics):
@@ -474,15 +485,18 @@ def composite(
     bank: AugmentationBank,
     config: CompositeConfig | None = None,
     rig: Rig | None = None,
+    color_layers: dict | None = None,
     timings: dict | None = None,
 ) -> dict:
     """One augmented SR300 sample from one set of render layers.
 
     layers: `generator.dataset.layers` (the render camera is the depth camera); seed: this sample's
-    seed; rig: cameras (default: the published SR300 rig at the layers' size); timings: a dict that
-    collects seconds per stage (for the benchmark).
-    Returns dict: color (Hc, Wc, 3) uint8 colour camera view (warped from the depth view,
-    `generator.sensor.color.color_camera_view`; None with `color.color_view: false`);
+    seed; rig: cameras (default: the published SR300 rig at the layers' size); color_layers: the
+    same render from the rig's colour camera (`render.color_camera`), which then makes the colour
+    view; timings: a dict that collects seconds per stage (for the benchmark).
+    Returns dict: color (Hc, Wc, 3) uint8 colour camera view (composited from `color_layers`, else
+    warped from the depth view, `generator.sensor.color.color_camera_view`; None with
+    `color.color_view: false`);
     color_on_depth (H, W, 3) uint8 colormap (black where the sensor has no depth);
     color_depth_view (H, W, 3) uint8 the augmented colour in the depth camera's own pixels before
     the colour camera's geometry and noise (an ideal, artefact-free registration);
@@ -522,10 +536,10 @@ def composite(
         rb = rendered[box]
         color_b = Lb["combined"].copy()
         lum_b = luminance(Lb["albedo"])
-        params["object_texture"] = _retexture_object(
-            Lb, color_b, lum_b, r[CompositeStage.OBJECT], bank, config.object_texture, rb
-        )
-        params["skin"] = _swap_skin(Lb, color_b, lum_b, r[CompositeStage.SKIN], bank, config.skin, rb)
+        params["object_texture"] = _object_params(r[CompositeStage.OBJECT], bank, config.object_texture)
+        params["skin"] = _skin_params(r[CompositeStage.SKIN], bank, config.skin)
+        _retexture_object(Lb, color_b, lum_b, params["object_texture"], bank, rb)
+        arm_ratio = _swap_skin(Lb, color_b, lum_b, params["skin"], bank, rb)
         lum[box] = lum_b
         np.copyto(part[box], L["part"][box], where=rb)
         alpha_b = np.where(rb, np.minimum(Lb["alpha"], 1.0), np.float32(0))
@@ -549,10 +563,10 @@ def composite(
     cp = sample_color_params(r[CompositeStage.COLOR], config.color, w)
     params["color"] = cp
     background = None if bg is None else cv2.LUT(bg.color, camera_lut(cp))
-    if fg is not None:  # the colour camera's white balance and exposure on the rendered pixels
-        gains = foreground_gains(L, config.color, cp).astype(np.float32)
+    gains = foreground_gains(L, config.color, cp).astype(np.float32)  # auto white balance, exposure
+    if fg is not None:
         fg = (fg[0] * gains, *fg[1:])
-    view = _depth_view(fg, background, (h, w))
+    view = _over(fg, background, (h, w))
     clock.lap("color_exposure")
     if not config.color.color_view:
         color = None
@@ -563,7 +577,12 @@ def composite(
         )  # fmt: skip
         clock.lap("colormap")
     else:
-        color, zc = color_camera_view(depth_true, rig, None if bg is None else (background, bg.depth), fg)
+        bg_layer = None if bg is None else (background, bg.depth)
+        if color_layers is None:
+            color, zc = color_camera_view(depth_true, rig, bg_layer, fg)
+        else:
+            ratio = arm_ratio if box is not None else None
+            color, zc = _rendered_color_view(color_layers, rig, bg_layer, params, bank, gains, ratio)
         color = defocus(color, cp)
         clock.lap("color_view")
         color = add_noise(color, cp["noise_sigma"], r[CompositeStage.COLOR])
@@ -587,10 +606,42 @@ def composite(
     return out
 
 
-def _depth_view(fg, background: np.ndarray | None, hw: tuple[int, int]) -> np.ndarray:
-    """The composite in the depth camera's own pixels, (H, W, 3) uint8 sRGB: the premultiplied
-    foreground over the background (black without one), blended in linear light at partly covered
-    pixels, so the render's anti-aliased edge meets the background it now stands on."""
+def _rendered_color_view(color_layers, rig: Rig, bg_layer, params: dict, bank, gains, arm_ratio):
+    """The colour view from the colour camera's own render: the background warped into the colour
+    camera on its own (`color_camera_view`), the render z-tested against it there, and the same
+    augmentation as the depth view (texture, skin, the arm's colour, the camera's gains).
+    Returns (colour (Hc, Wc, 3) uint8, z-depth of the colour view (Hc, Wc) f32, inf unknown)."""
+    Lc = validate_layers(color_layers)
+    if Lc["depth"].shape != (rig.color.height, rig.color.width):
+        raise LayerError(f"color layers are {Lc['depth'].shape[::-1]}, the colour camera "
+                         f"{rig.color.width}x{rig.color.height}")  # fmt: skip
+    hw = Lc["depth"].shape
+    if bg_layer is None:
+        background, zbg = None, np.full(hw, np.inf, np.float32)
+    else:
+        background, zbg = color_camera_view(bg_layer[1], rig, bg_layer)
+    label, fg0 = _render_labels(Lc)
+    d = Lc["depth"]
+    rendered = fg0 & ~(zbg < d)  # a nearer background surface hides the render here too
+    zc = np.where(rendered, d, zbg).astype(np.float32)
+    box = _bbox(rendered)
+    if box is None:
+        return (background if background is not None else np.zeros(hw + (3,), np.uint8)), zc
+    Lb = {k: Lc[k][box] for k in _APPEARANCE}
+    rb = rendered[box]
+    color_b = Lb["combined"].copy()
+    lum_b = luminance(Lb["albedo"])
+    _retexture_object(Lb, color_b, lum_b, params["object_texture"], bank, rb)
+    _swap_skin(Lb, color_b, lum_b, params["skin"], bank, rb, arm_ratio)
+    alpha_b = np.where(rb, np.minimum(Lb["alpha"], 1.0), np.float32(0))
+    fg = (color_b * gains, alpha_b, np.where(rb, d[box], np.float32(0)), box)
+    return _over(fg, background, hw), zc
+
+
+def _over(fg, background: np.ndarray | None, hw: tuple[int, int]) -> np.ndarray:
+    """A view's composite, (H, W, 3) uint8 sRGB: the premultiplied foreground (colour, coverage,
+    depth, box) over the background (black without one), blended in linear light at partly
+    covered pixels, so the render's anti-aliased edge meets the background it now stands on."""
     view = np.zeros(hw + (3,), np.uint8) if background is None else background.copy()
     if fg is None:
         return view
@@ -624,7 +675,7 @@ def chroma_export(
     box = (slice(None), slice(None))
     coverage = np.where(fg, np.minimum(L["alpha"], 1), np.float32(0))
     layer = (np.where(fg[..., None], L["combined"], np.float32(0)), coverage, depth_fg, box)
-    view = _depth_view(layer, chroma, (h, w))
+    view = _over(layer, chroma, (h, w))
     rng = composite_streams(seed)[CompositeStage.SENSOR]
     native, _ = simulate_depth(
         depth_fg, intr=rig.depth, rng=rng, config=config.sensor, normals=L["normal"],

@@ -42,6 +42,10 @@ class RenderSettings:
     device: str = field(default="auto", metadata=dict(choices=("auto", "cpu", "gpu")))
     threads: int = field(default=0, metadata=dict(min=0, max=1024))
     """Cycles render threads per job; 0 = the cores divided among the local workers."""
+    color_camera: bool = True
+    """Render the SR300 colour camera too (twice the render time) and composite `color.png` from
+    it; false warps the colour view from the depth view, which misses what only the colour
+    camera sees (an arm within 25 cm at the image's edge): docs/compositor.md."""
 
     def __post_init__(self):
         if len(self.resolution) != 2 or not all(16 <= v <= 4096 for v in self.resolution):

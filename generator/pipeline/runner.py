@@ -184,13 +184,20 @@ def make_scene_spec(ctx: BuildContext, config: BuildConfig, plan: planning.Scene
             samples=r.samples,
             device=r.device,
             threads=r.threads or ctx.render_threads,
+            color_camera=r.color_camera,
         ),
     )
     return spec, motion, frames
 
 
 def _frame_files(spec, work: Path) -> list[Path]:
-    return [work / "render" / c.name / f"{f:06d}.exr" for f in spec.frame_numbers() for c in spec.cameras]
+    stems = ["{:06d}"] + (["{:06d}_color"] if spec.render.color_camera else [])
+    return [
+        work / "render" / c.name / f"{stem.format(f)}.exr"
+        for f in spec.frame_numbers()
+        for c in spec.cameras
+        for stem in stems
+    ]
 
 
 def render_scene(ctx: BuildContext, spec, work: Path) -> None:
@@ -231,6 +238,11 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
         for ci, cam in enumerate(spec.cameras):
             # validated once: the K composites reuse the checked arrays and their per-render caches
             layers = validate_layers(read_layers(work / "render" / cam.name / f"{frame:06d}.exr"))
+            color_layers = None
+            if spec.render.color_camera:
+                color_layers = validate_layers(
+                    read_layers(work / "render" / cam.name / f"{frame:06d}_color.exr")
+                )
             rig = camera_rig(spec, cam)
             base = sample_annotation(
                 spec, t, cam.name, layers, key=make_key(plan.name, cam.name, frame), seed=plan.seed,
@@ -241,7 +253,9 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
             render_hand = layers["mask_hand"] & (layers["depth"] > 0)
             for k in range(config.composites_per_render):
                 seed = seeds.sample_seed(plan.seed, frame, ci, k)
-                out = composite(layers, seed=seed, bank=bank, config=config.composite, rig=rig)
+                out = composite(
+                    layers, seed=seed, bank=bank, config=config.composite, rig=rig, color_layers=color_layers
+                )
                 key = make_key(f"{plan.name}-a{k}", cam.name, frame)
                 # the labels are facts about the final pixels: read them off the composite
                 annotation = with_pixel_labels(

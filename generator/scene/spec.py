@@ -211,6 +211,11 @@ class RenderSpec:
     """Colour layers as half floats (depth, normals, UV and masks stay float32)."""
     raw_preview: bool = True
     """Also write `{frame}_raw.png`: the render over SynthHands green (14, 255, 14)."""
+    color_camera: bool = False
+    """Also render each camera's SR300 colour camera (its own intrinsics, at the colour-from-depth
+    extrinsic of `generator.dataset.calibration.Rig`) into `{frame}_color.exr` (and
+    `_color_raw.png`). Builds warp the colour view from the depth view instead (one render per
+    sample); this is for checking that warp and for its cost (docs/compositor.md)."""
 
     def __post_init__(self):
         if len(self.resolution) != 2 or not all(8 <= v <= 8192 for v in self.resolution):

@@ -234,34 +234,49 @@ def _fill_holes_far(zc: np.ndarray, hole: np.ndarray, rig: Rig, box=None):
 
     The colour camera sits at -t_x from the depth camera, so near surfaces move by +t_x f / z and
     uncover what lies behind them on their -t_x side: for t_x > 0 a hole's left neighbour is the
-    far surface. Work is confined to the holes' bounding box `box` (grown by the one column that
-    holds the nearest known pixel). Returns (filled depth, (rows, cols) of the holes).
+    far surface. Work is confined to the holes' bounding box `box` (grown by the column on either
+    side). Returns (filled depth, (rows, cols, far-side and near-side known cols) of the holes; a
+    side is -1 where the row has no known pixel there).
     """
     box = box or _bbox(hole)
     if box is None:
         empty = np.zeros(0, np.intp)
-        return zc, (empty, empty)
+        return zc, (empty, empty, empty, empty)
     w = zc.shape[1]
     rows, cols = box
-    left = rig.t[0] >= 0
-    c0, c1 = (max(cols.start - 1, 0), cols.stop) if left else (cols.start, min(cols.stop + 1, w))
+    c0, c1 = max(cols.start - 1, 0), min(cols.stop + 1, w)
     sub, sub_hole = zc[rows, c0:c1], hole[rows, c0:c1]
     ci = np.arange(c0, c1, dtype=np.int32)[None, :]
-    if left:  # nearest known pixel on the left
-        src_col = np.maximum.accumulate(np.where(sub_hole, -1, ci), axis=1)
-    else:  # nearest known pixel on the right
-        src_col = np.minimum.accumulate(np.where(sub_hole, w, ci)[:, ::-1], axis=1)[:, ::-1]
+    left_src = np.maximum.accumulate(np.where(sub_hole, -1, ci), axis=1)  # nearest known on the left
+    right_src = np.minimum.accumulate(np.where(sub_hole, w, ci)[:, ::-1], axis=1)[:, ::-1]
+    far_src, near_src = (left_src, right_src) if rig.t[0] >= 0 else (right_src, left_src)
     hv, hu = nonzero2d(sub_hole)
-    src = src_col[hv, hu]
-    ok = (src >= 0) & (src < w)
+    far, near = far_src[hv, hu], near_src[hv, hu]
+    ok = (far >= 0) & (far < w)
     vals = np.full(hv.size, np.float32(1.0))
-    vals[ok] = sub[hv[ok], src[ok] - c0]
+    vals[ok] = sub[hv[ok], far[ok] - c0]
     vals[np.isinf(vals)] = 1.0
     out = zc.copy()
     hv += rows.start
     hu += c0
     out[hv, hu] = vals
-    return out, (hv, hu)
+    far = np.where(ok, far, -1).astype(np.intp)
+    near = np.where((near >= 0) & (near < w), near, -1).astype(np.intp)
+    return out, (hv, hu, far, near)
+
+
+def _gather(img: np.ndarray, u: np.ndarray, v: np.ndarray, interpolation) -> np.ndarray:
+    """img sampled at the (N,) float coordinates (u, v): cv2.remap on rows of at most 4096 points
+    (its maps are limited to 32767 columns)."""
+    n = u.size
+    cols = 4096
+    rows = -(-n // cols)
+    mu = np.zeros(rows * cols, np.float32)
+    mv = np.zeros(rows * cols, np.float32)
+    mu[:n], mv[:n] = u, v
+    out = cv2.remap(img, mu.reshape(rows, cols), mv.reshape(rows, cols), interpolation,
+                    borderMode=cv2.BORDER_REPLICATE)  # fmt: skip
+    return out.reshape((rows * cols,) + img.shape[2:])[:n]
 
 
 def _background_at_holes(out, background, rig: Rig, hv, hu, mx, my, rounds: int = 2) -> None:
@@ -271,15 +286,17 @@ def _background_at_holes(out, background, rig: Rig, hv, hu, mx, my, rounds: int 
     color, depth = background
     if not hv.size or not rig.rotation_is_identity:
         return
-    ax, bx, ay, by, tz = _map_coefficients(rig.color, rig.depth, rig, True)
+    ax, bx, ay, by, _ = _map_coefficients(rig.color, rig.depth, rig, True)
     u, v = mx[hv, hu], my[hv, hu]
     for _ in range(rounds):
-        z = cv2.remap(depth, u[None], v[None], cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)[0]
+        z = _gather(depth, u, v, cv2.INTER_NEAREST)
         ok = z > 0
+        if not ok.any():
+            break
         q = np.float32(1.0) / np.where(ok, z, np.float32(1.0))  # the depth-frame depth of that surface
         u = np.where(ok, ax[0, hu] + bx[0, hu] * q, u).astype(np.float32)
         v = np.where(ok, ay[hv, 0] + by[hv, 0] * q, v).astype(np.float32)
-    out[hv, hu] = cv2.remap(color, u[None], v[None], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+    out[hv, hu] = _gather(color, u, v, cv2.INTER_LINEAR)
 
 
 def color_camera_view(
@@ -305,12 +322,13 @@ def color_camera_view(
     the foreground (its depth within `tolerance_m` + 2 %). So a background pixel beside the hand
     never mixes in the hand's edge (which would draw a ghost outline one parallax away from the
     hand), while the hand's own edge keeps its anti-aliased coverage. Pixels the depth view never
-    saw (uncovered behind the foreground) show the background at its own depth.
+    saw show the background at its own depth where the whole foreground uncovered them, the
+    foreground where they lie between parts of it.
     """
     zc = color_view_depth(depth_m, rig)
     hole = np.isinf(zc)
     box = _bbox(hole)
-    zfill, (hv, hu) = _fill_holes_far(zc, hole, rig, box) if box is not None else (zc, (None, None))
+    zfill, (hv, hu, far, near) = _fill_holes_far(zc, hole, rig, box) if box is not None else (zc, (None,) * 4)
     mx, my, Z = _map_between(rig.color, rig.depth, zfill, rig, inverse=True, with_z=True)
     if background is None:
         out = np.zeros((rig.color.height, rig.color.width, 3), np.uint8)
@@ -325,8 +343,13 @@ def color_camera_view(
     bx, by = mx - ox, my - oy
     traced = cv2.remap(fg_depth, bx, by, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
     is_fg = (traced > 0) & (np.abs(traced - Z) <= np.float32(tolerance_m) + np.float32(0.02) * Z)
-    if hv is not None:
-        is_fg[hv, hu] = False  # the depth view never saw these: not the foreground it rendered
+    if hv is not None and hv.size:
+        # unseen pixels next to the foreground on their far side, tracing back onto it: the
+        # foreground stretched over a slope or continuing behind a nearer part of itself; next to
+        # the background (or tracing into a gap between fingers): the background
+        far_fg = np.zeros(hv.size, bool)
+        far_fg[far >= 0] = is_fg[hv[far >= 0], far[far >= 0]]
+        is_fg[hv, hu] = far_fg & (traced[hv, hu] > 0)
     cbox = _bbox(is_fg)
     if cbox is not None:
         m = is_fg[cbox]
