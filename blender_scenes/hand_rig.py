@@ -24,6 +24,7 @@ import numpy as np
 from mathutils import Matrix
 
 import handmodel as hm
+from generator.scene import arm
 
 # WebXR chains: 0 wrist; 1..4 thumb; then (metacarpal, proximal, intermediate, distal, tip) x 4
 CHILD: dict[int, list[int]] = {i: [] for i in range(25)}
@@ -163,16 +164,34 @@ class HandRig:
             reach = float(((near - self.glb_points[distal]) @ d).max())
             self.glb_points[tip] = self.glb_points[distal] + reach * d
 
-    def dorsal_wrist_uv(self) -> tuple[float, float]:
-        """UV of the skin on the back of the hand next to the wrist (the forearm's skin tone)."""
+    def cut_beyond_wrist(self, depth: float) -> None:
+        """Delete the mesh's vertices further than `depth` (m) beyond the wrist joint (rest hand
+        frame y < -depth; scaled with the hand's thickness): the arm's tube takes over there."""
+        import bmesh
+
+        me = self.mesh.data
+        bm = bmesh.new()
+        bm.from_mesh(me)
+        origin, R = self.glb_points[0], self.rest[0, :3, :3]
+        cut = -depth / max(self.thickness, 1e-6)  # the GLB is at rest scale; the pose scales it
+        drop = [v for v in bm.verts if float((np.array(v.co) - origin) @ R[:, 1]) < cut]
+        bmesh.ops.delete(bm, geom=drop, context="VERTS")
+        bm.to_mesh(me)
+        bm.free()
+        me.update()
+
+    def wrist_uv(self, side: str) -> tuple[float, float]:
+        """UV of the skin next to the wrist on the back of the hand (`side` "dorsal") or on the
+        palm's side ("palmar"): the arm's two skin tones."""
         me = self.mesh.data
         wrist_group = self.mesh.vertex_groups["wrist"].index
-        dorsal = -self.rest[0, :3, 2]  # rest frames: z = palmar side
+        palmar = self.rest[0, :3, 2]  # rest frames: z = palmar side
+        facing = palmar if side == "palmar" else -palmar
         wrist = self.glb_points[0]
         best, best_d = None, np.inf
         for v in me.vertices:
             w = {g.group: g.weight for g in v.groups}
-            if w.get(wrist_group, 0.0) < 0.5 or np.dot(v.normal, dorsal) < 0.7:
+            if w.get(wrist_group, 0.0) < 0.5 or np.dot(v.normal, facing) < 0.7:
                 continue
             d = np.linalg.norm(np.array(v.co) - wrist)
             if d < best_d:
@@ -249,7 +268,9 @@ class HandRig:
 
 def build_arm(vertices: np.ndarray, faces, ring_points: int) -> object:
     """The arm mesh (`generator.scene.arm`): fixed topology, vertices moved per frame by
-    `set_arm_vertices`; a cylindrical UV unwrap from the tube's rings."""
+    `set_arm_vertices`; a cylindrical UV unwrap from the tube's rings and the point attribute
+    "palmar" (`arm.palmar_weights`: 0 on the back of the arm, 1 on the palm's side), which mixes
+    the arm's two skin tones."""
     mesh = bpy.data.meshes.new("arm")
     mesh.from_pydata([tuple(v) for v in vertices], [], [tuple(f) for f in faces])
     uv = mesh.uv_layers.new(name="UVMap")
@@ -259,6 +280,8 @@ def build_arm(vertices: np.ndarray, faces, ring_points: int) -> object:
             v = mesh.loops[li].vertex_index
             around, along = v % ring_points / ring_points, v // ring_points / rings
             uv.data[li].uv = (0.5, 0.5) if v >= n_ring else (around, along)
+    palmar = mesh.attributes.new(name="palmar", type="FLOAT", domain="POINT")
+    palmar.data.foreach_set("value", arm.palmar_weights(ring_points).astype(np.float32))
     for p in mesh.polygons:
         p.use_smooth = True
     mesh.update()

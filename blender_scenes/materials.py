@@ -63,18 +63,42 @@ def _image_node(nt, path: str, what: str, fixed_uv=None):
     return node
 
 
+def _socket(sockets, identifier: str):
+    return next(s for s in sockets if s.identifier == identifier)
+
+
+def _arm_texels(nt, path: str, arm_uvs):
+    """The arm's colour: the texel at arm_uvs[0] (back of the wrist) mixed into the one at
+    arm_uvs[1] (palm's side) by the mesh's "palmar" point attribute."""
+    mix = nt.nodes.new("ShaderNodeMix")
+    mix.data_type = "RGBA"
+    weight = nt.nodes.new("ShaderNodeAttribute")
+    weight.attribute_type = "GEOMETRY"
+    weight.attribute_name = "palmar"
+    nt.links.new(weight.outputs["Fac"], _socket(mix.inputs, "Factor_Float"))
+    for uv, ident in zip(arm_uvs, ("A_Color", "B_Color")):
+        nt.links.new(
+            _image_node(nt, path, "hand.skin_texture", uv).outputs["Color"], _socket(mix.inputs, ident)
+        )
+    return _socket(mix.outputs, "Result_Color")
+
+
 def skin_material(
-    texture: str, color, roughness: float, subsurface_radius_mm: float, fixed_uv=None, name="skin"
+    texture: str, color, roughness: float, subsurface_radius_mm: float, arm_uvs=None, name="skin"
 ):
     """Principled skin: albedo from `texture` (or `color`), subsurface scattering, noisy roughness.
 
-    fixed_uv: sample the texture at this one UV instead of the mesh's UVs (the forearm, which has
-    no place in the hand texture, takes the colour of the back of the wrist).
+    arm_uvs: (dorsal, palmar) UVs of the hand texture for the arm, which has no place in it: its
+    back takes the colour of the back of the wrist, its inner side that of the palm's side
+    (`_arm_texels`), instead of the texture through its own UVs.
     """
     mat, nt, bsdf = _new_material(name)
     if texture:
-        tex = _image_node(nt, texture, "hand.skin_texture", fixed_uv)
-        nt.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+        if arm_uvs is None:
+            albedo = _image_node(nt, texture, "hand.skin_texture").outputs["Color"]
+        else:
+            albedo = _arm_texels(nt, texture, arm_uvs)
+        nt.links.new(albedo, bsdf.inputs["Base Color"])
     else:
         bsdf.inputs["Base Color"].default_value = (*color, 1.0)
     # roughness varies over the skin (pores, oilier and drier areas): noise in object space

@@ -4,7 +4,10 @@
 
 Poses the GLB rig with random in-limit poses (random wrist position and rotation) and prints one
 JSON line: the largest distance (mm) between the posed Blender bone heads and the FK joints, the
-skeleton fit error of the GLB's rest joints, and the posed mesh's extent.
+skeleton fit error of the GLB's rest joints, the posed mesh's extent, and for the mesh cut at the
+wrist (`HandRig.cut_beyond_wrist`, as the render job does with an arm) how far it still reaches
+beyond the wrist joint and the largest (x / rx)^2 + (z / rz)^2 of its vertices there against the
+arm tube's wrist ellipse (below 1: the tube hides the cut).
 """
 
 from __future__ import annotations
@@ -18,6 +21,23 @@ import numpy as np
 
 import handmodel as hm
 from blender_scenes.hand_rig import HandRig
+from generator.scene import arm
+
+
+def _cut(rig: HandRig) -> tuple[float, float]:
+    """Cut the mesh as the render job does; in the hand frame at the rest pose: how far (m) its
+    vertices reach beyond the wrist (-y), and their largest ellipse value against the tube."""
+    rig.cut_beyond_wrist(arm.HAND_MESH_CUT)
+    rig.pose(np.zeros(26))
+    bpy.context.view_layer.update()
+    mesh = rig.mesh.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    co = (
+        np.array([v.co[:] for v in mesh.vertices]) - rig.wrist_frame(np.zeros(26))[:3, 3]
+    ) @ rig.wrist_frame(np.zeros(26))[:3, :3]
+    rx, rz = arm.ArmShape.for_hand(rig.thickness).wrist
+    stub = co[co[:, 1] < 0]
+    inside = float(((stub[:, 0] / rx) ** 2 + (stub[:, 2] / rz) ** 2).max()) if len(stub) else 0.0
+    return float(-co[:, 1].min()), inside
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -42,11 +62,11 @@ def main(argv: list[str] | None = None) -> int:
         mesh = rig.mesh.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
         co = np.array([v.co[:] for v in mesh.vertices])
         extents.append(float(np.linalg.norm(co - fk[hm.ROOT], axis=-1).max()))
-    print(
-        json.dumps(
-            {"max_error_mm": worst, "fit_error_mm": rig.fit_error_mm, "max_vertex_reach_m": max(extents)}
-        )
-    )
+    beyond, ellipse = _cut(rig)
+    print(json.dumps({
+        "max_error_mm": worst, "fit_error_mm": rig.fit_error_mm, "max_vertex_reach_m": max(extents),
+        "beyond_wrist_m": beyond, "cut_in_tube": ellipse,
+    }))  # fmt: skip
     return 0
 
 

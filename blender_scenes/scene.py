@@ -177,15 +177,15 @@ class BuiltScene:
         build_world(scene, spec.lighting, spec.lighting.hdri_path)
         h = spec.hand
         self.rig = HandRig(h.mesh_path, h.side, h.lengths(), h.scale())
+        if h.forearm:
+            self.rig.cut_beyond_wrist(arm.HAND_MESH_CUT)
         skin = materials.skin_material(h.skin_texture, h.skin_color, h.roughness, h.subsurface_radius_mm)
         materials.assign_parts(self.rig.mesh, skin, self.rig.face_parts())
         self.rig.mesh.pass_index = PASS_INDEX["hand"]
         self.hand_frames = hand_frames(spec)
         self.forearm = None
         if h.forearm:
-            # radii from the rest hand's palm width, the wrist elliptical (wider than deep)
-            w = 0.031 * self.rig.thickness
-            self.arm_shape = arm.ArmShape(wrist=(w, 0.6 * w), elbow=1.2 * w, shoulder=1.6 * w)
+            self.arm_shape = arm.ArmShape.for_hand(self.rig.thickness)
             self.elbows, self.shoulder = arm_geometry(spec)
             n = self.arm_shape.ring_points
             self.forearm = build_arm(self._arm_vertices(0), arm.arm_faces(n), n)
@@ -194,7 +194,7 @@ class BuiltScene:
                 h.skin_color,
                 h.roughness,
                 h.subsurface_radius_mm,
-                fixed_uv=self.rig.dorsal_wrist_uv(),
+                arm_uvs=(self.rig.wrist_uv("dorsal"), self.rig.wrist_uv("palmar")),
                 name="forearm_skin",
             )
             arm_skin.pass_index = PART_ARM

@@ -16,6 +16,7 @@ import numpy as np
 
 from generator.dataset.calibration import Intrinsics
 from generator.dataset.colorspace import luminance, srgb_to_linear
+from generator.sensor.color import EDGE_TOLERANCE_M, depth_edges
 
 
 def _read_rgb(path: Path) -> np.ndarray:
@@ -208,6 +209,57 @@ class PreparedBackground:
     def slice(self, rows: slice, cols: slice, depth_scale: float = 1.0) -> BackgroundView:
         return BackgroundView(self, rows, cols, depth_scale)
 
+    @property
+    def edge_clean_color(self) -> np.ndarray:
+        """`color` with the pixels along depth edges taken from their own surface (cached)."""
+        if "edge_clean_color" not in self.cache:
+            self.cache["edge_clean_color"] = edge_clean_color(self.color, self.depth)
+        return self.cache["edge_clean_color"]
+
+    @property
+    def edges(self) -> np.ndarray:
+        """`depth_edges(depth, grow=1)` (cached): where colour sampling must respect the depth."""
+        if "edges" not in self.cache:
+            self.cache["edges"] = depth_edges(self.depth, grow=1)
+        return self.cache["edges"]
+
+
+def edge_clean_color(color: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """(h, w, 3) uint8: `color` where every pixel on a depth edge (`depth_edges`) takes the mean
+    colour of its 8-neighbours on its own surface that are not on an edge.
+
+    An anti-aliased photograph's edge pixel mixes the near and the far surface. Seen from the
+    depth camera that is right; moved into the colour camera 24.7 mm away, the far surface beside
+    it is no longer there (the colour camera sees the near surface's side, or more of the far
+    one), and the mixed pixel draws a light or dark line along the edge."""
+    d = depth.astype(np.float32)
+    h, w = d.shape
+    pad = np.pad(d, 1, mode="edge")
+    cpad = np.pad(color.astype(np.float32), ((1, 1), (1, 1), (0, 0)), mode="edge")
+    slack = np.float32(EDGE_TOLERANCE_M) + np.float32(0.02) * d
+
+    def near(dy, dx):
+        n = pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
+        return (n > 0) & (d > 0) & (np.abs(n - d) <= slack)
+
+    edge = depth_edges(d)
+    if not edge.any():
+        return color
+    epad = np.pad(edge, 1, mode="edge")
+    acc = np.zeros((h, w, 3), np.float32)
+    cnt = np.zeros((h, w), np.float32)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            if dy == dx == 0:
+                continue
+            ok = near(dy, dx) & ~epad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w] & edge
+            acc += cpad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w] * ok[..., None]
+            cnt += ok
+    out = color.copy()
+    m = cnt > 0
+    out[m] = np.rint(acc[m] / cnt[m][:, None]).astype(np.uint8)
+    return out
+
 
 @dataclass(frozen=True)
 class BackgroundView:
@@ -232,6 +284,14 @@ class BackgroundView:
     @property
     def ideal(self) -> bool:
         return self.parent.ideal
+
+    @property
+    def edge_clean_color(self) -> np.ndarray:
+        return self.parent.edge_clean_color[self.rows, self.cols]
+
+    @property
+    def edges(self) -> np.ndarray:
+        return self.parent.edges[self.rows, self.cols]
 
     @property
     def cache(self) -> dict:

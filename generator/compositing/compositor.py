@@ -178,15 +178,31 @@ def sample_texture(
     return cv2.remap(texture, mx, my, cv2.INTER_LINEAR, borderMode=border)
 
 
+_RELIGHT_FLOOR = 1e-3  # linear radiance under which a pixel takes the additive change only
+
+
 def _apply_region(color, lum, mask, region, albedo, L, rendered):
-    """A new (coverage-premultiplied) albedo on the masked rendered pixels of `region`: the render's
-    own colour plus the albedo's change times the diffuse light, which is exact where nothing
-    changes and keeps the render's anti-aliased edges (the albedo and UV passes are averaged over
-    the pixel's samples, empty ones included: premultiplied by the coverage)."""
+    """A new (coverage-premultiplied) albedo on the masked rendered pixels of `region`.
+
+    The pixel is the render's own colour times new / old light-pass recombination
+    (albedo x diffuse light + glossy + emission). The render's residual against its light passes
+    (the denoiser's and the sampler's, a few percent) so scales with the new brightness: a dark
+    skin swapped onto a light render keeps the render's relative noise, where adding the albedo's
+    change alone would leave the light render's absolute residual as colour speckle (measured by
+    tests/blender/test_skin_swap.py). It is exact where nothing changes and keeps the render's
+    anti-aliased edges (the albedo and UV passes are averaged over the pixel's samples, empty ones
+    included: premultiplied by the coverage). Near-black pixels take the additive change."""
     m = mask[region] & rendered[region]
-    delta = albedo - L["albedo"][region]
-    delta *= L["diffuse_light"][region]
-    np.add(color[region], delta, out=color[region], where=m[..., None])
+    light = L["diffuse_light"][region]
+    rest = L["glossy_color"][region] * L["glossy_light"][region]
+    rest += L["emission"][region]
+    old = L["albedo"][region] * light
+    old += rest
+    new = albedo * light
+    new += rest
+    c = color[region]
+    relit = np.where(old > _RELIGHT_FLOOR, c * new / np.maximum(old, _RELIGHT_FLOOR), c + (new - old))
+    np.copyto(c, relit, where=m[..., None])
     np.copyto(lum[region], luminance(albedo), where=m)
 
 
@@ -577,7 +593,9 @@ def composite(
         )  # fmt: skip
         clock.lap("colormap")
     else:
-        bg_layer = None if bg is None else (background, bg.depth)
+        # the colour camera sees the background from 24.7 mm away: its depth edges without the
+        # depth view's anti-aliased mix of near and far (bank.edge_clean_color)
+        bg_layer = None if bg is None else (cv2.LUT(bg.edge_clean_color, camera_lut(cp)), bg.depth, bg.edges)
         if color_layers is None:
             color, zc = color_camera_view(depth_true, rig, bg_layer, fg)
         else:

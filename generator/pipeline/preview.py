@@ -3,7 +3,9 @@
 Per sample one row of three panels, all in the depth camera's image: the registered colour with
 the skeleton drawn on it (visible joints filled, hidden joints hollow), the depth colour-mapped
 over the SR300 range (invalid depth black), and the mask over the colour (hand red, forearm
-blue, object green). Samples are spread evenly over the data set, so the sheet shows every part.
+blue, object green). `--panels color` shows the colour camera's own image instead, as it is
+(`--width 640` keeps a 640x480 set at full size). Samples are spread evenly over the data set,
+so the sheet shows every part. OUT may be .png or .jpg.
 """
 
 from __future__ import annotations
@@ -73,6 +75,20 @@ def sample_row(images: dict, ann: dict, width: int = PANEL_WIDTH) -> np.ndarray:
     return row
 
 
+def color_panel(images: dict, ann: dict, width: int) -> np.ndarray:
+    """The colour camera's own image at `width`, with the key."""
+    color = images["color"]
+    size = (width, int(round(color.shape[0] * width / color.shape[1])))
+    panel = (
+        color.copy() if size == color.shape[1::-1] else cv2.resize(color, size, interpolation=cv2.INTER_AREA)
+    )
+    cv2.putText(panel, ann["key"], (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA)
+    return panel
+
+
+PANELS = {"all": sample_row, "color": color_panel}
+
+
 def pick(total: int, n: int) -> list[int]:
     """n indices spread evenly over range(total) (all of them when total <= n)."""
     if total <= n:
@@ -80,7 +96,9 @@ def pick(total: int, n: int) -> list[int]:
     return sorted({int(round(i * (total - 1) / (n - 1))) for i in range(n)}) if n > 1 else [0]
 
 
-def contact_sheet(root: str | Path, n: int = 16, columns: int = 2, width: int = PANEL_WIDTH) -> np.ndarray:
+def contact_sheet(
+    root: str | Path, n: int = 16, columns: int = 2, width: int = PANEL_WIDTH, panels: str = "all"
+) -> np.ndarray:
     """The sheet as an RGB array (rows of `columns` samples)."""
     total = sh.read_manifest(root)["samples"]
     chosen = set(pick(total, n))
@@ -88,7 +106,7 @@ def contact_sheet(root: str | Path, n: int = 16, columns: int = 2, width: int = 
     for i, raw in enumerate(sh.iter_samples(root, decode=False)):
         if i in chosen:
             images, ann = codec.decode_sample(raw)
-            rows.append(sample_row(images, ann, width))
+            rows.append(PANELS[panels](images, ann, width))
     if not rows:
         raise sh.ShardError(f"{root}: no samples to preview")
     h = max(r.shape[0] for r in rows)
@@ -106,11 +124,12 @@ def contact_sheet(root: str | Path, n: int = 16, columns: int = 2, width: int = 
 
 
 def write_png_atomic(path: str | Path, rgb: np.ndarray) -> None:
+    """Write an RGB image as PNG or JPEG (by the suffix) under a temporary name, then rename."""
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.partial.png")
+    tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
     try:
-        if not cv2.imwrite(str(tmp), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)):
-            raise OSError(f"{path}: cannot write PNG")
+        if not cv2.imwrite(str(tmp), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 88]):
+            raise OSError(f"{path}: cannot write the image")
         tmp.replace(path)
     finally:
         tmp.unlink(missing_ok=True)
@@ -123,18 +142,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n", type=int, default=16, help="number of samples on the sheet (default 16)")
     ap.add_argument("--columns", type=int, default=2, help="samples per row of the sheet (default 2)")
     ap.add_argument("--width", type=int, default=PANEL_WIDTH, help="panel width in pixels")
+    ap.add_argument("--panels", choices=tuple(PANELS), default="all",
+                    help="all: colour+skeleton, depth, mask; color: the colour camera's image")  # fmt: skip
     args = ap.parse_args(argv)
     if args.n < 1 or args.columns < 1 or args.width < 32:
         print("synthhands preview: --n and --columns must be >= 1, --width >= 32", file=sys.stderr)
         return 2
-    if not args.out.lower().endswith(".png"):
-        print(f"synthhands preview: {args.out}: the output must be a .png file", file=sys.stderr)
+    if not args.out.lower().endswith((".png", ".jpg", ".jpeg")):
+        print(f"synthhands preview: {args.out}: the output must be a .png or .jpg file", file=sys.stderr)
         return 2
     if not Path(args.out).resolve().parent.is_dir():
         print(f"synthhands preview: {args.out}: its folder does not exist", file=sys.stderr)
         return 2
     try:
-        sheet = contact_sheet(args.dir, args.n, args.columns, args.width)
+        sheet = contact_sheet(args.dir, args.n, args.columns, args.width, args.panels)
     except (sh.ShardError, codec.SampleError, KeyError) as err:
         print(f"synthhands preview: {err}", file=sys.stderr)
         return 1

@@ -5,6 +5,7 @@ mid-air. The arm is one closed tube (both ends capped) swept along wrist -> elbo
 
     wrist end   starts `WRIST_INSET` inside the palm, its cross-section (an ellipse, wider than
                 deep) turned with the hand, so no gap opens at the wrist whatever the wrist angle;
+                the hand mesh is cut `HAND_MESH_CUT` beyond the wrist joint, inside the tube;
     forearm     `forearm_length` from the wrist to the elbow, along the motion's forearm axis;
     elbow       a rounded bend (no kink, no self-intersection);
     upper arm   from the elbow to the shoulder of the hand's side (`shoulder`), where it ends in
@@ -29,6 +30,13 @@ UPPER_ARM_LENGTH = 0.30
 """Shoulder to elbow (m), for an elbow solved from the shoulder and the wrist."""
 WRIST_INSET = 0.015
 """The tube starts this far inside the palm (m, along the hand's y)."""
+HAND_MESH_CUT = 0.004
+"""The hand mesh ends this far beyond the wrist joint (m, along the hand's -y); the WebXR mesh goes
+on for 2.5 cm as a stub rigid with the hand, which a bent wrist would turn out of the forearm
+(a visible cuff). The tube's wrist ellipse encloses the cut."""
+WRIST_DEPTH_RATIO = 0.7
+"""Depth over width of the tube's wrist ellipse: the WebXR hand's cross-section at the cut is
+52 x 37 mm (x by z), inside a 61 x 43 mm ellipse."""
 ELBOW_ROUNDING = 0.06
 """Length (m) of the rounded bend on either side of the elbow."""
 
@@ -42,6 +50,13 @@ class ArmShape:
     shoulder: float = 0.05
     ring_points: int = 20
     """Vertices around every cross-section."""
+
+    @classmethod
+    def for_hand(cls, thickness: float) -> ArmShape:
+        """The tube of a hand `thickness` times as thick as the WebXR mesh's (its wrist 61 mm wide
+        at thickness 1), wider towards the elbow and the shoulder."""
+        w = 0.031 * thickness
+        return cls(wrist=(w, WRIST_DEPTH_RATIO * w), elbow=1.2 * w, shoulder=1.6 * w)
 
 
 def shoulder(side: str) -> np.ndarray:
@@ -163,6 +178,16 @@ def arm_vertices(
             + rz[:, None, None] * np.sin(a)[None, :, None] * zs[:, None])  # fmt: skip
     poles = np.stack([centres[0] - tangents[0] * rz[0], centres[-1] + tangents[-1] * rx[-1]])
     return np.concatenate([ring.reshape(-1, 3), poles])
+
+
+def palmar_weights(ring_points: int) -> np.ndarray:
+    """(V,) per vertex of `arm_vertices`: 0 on the back of the arm, 1 on the palm's side, smooth
+    around every ring (the poles 0.5). A ring point at angle a lies at cos(a) x + sin(a) z with
+    z = x cross tangent; at the wrist the tangent points from the fingers to the elbow (-y of the
+    hand), so z is the hand's -z, the back of the hand (hand frame: +z palmar, both sides)."""
+    a = 2 * np.pi * np.arange(ring_points) / ring_points
+    ring = (1.0 - np.sin(a)) / 2.0
+    return np.concatenate([np.tile(ring, RINGS), [0.5, 0.5]])
 
 
 @lru_cache(maxsize=8)

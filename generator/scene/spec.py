@@ -214,8 +214,9 @@ class RenderSpec:
     color_camera: bool = False
     """Also render each camera's SR300 colour camera (its own intrinsics, at the colour-from-depth
     extrinsic of `generator.dataset.calibration.Rig`) into `{frame}_color.exr` (and
-    `_color_raw.png`). Builds warp the colour view from the depth view instead (one render per
-    sample); this is for checking that warp and for its cost (docs/compositor.md)."""
+    `_color_raw.png`), from which the compositor makes `color.png`. Builds do (the build config's
+    `render.color_camera`, default true); without it the colour view is warped from the depth
+    view (docs/compositor.md compares both)."""
 
     def __post_init__(self):
         if len(self.resolution) != 2 or not all(8 <= v <= 8192 for v in self.resolution):

@@ -279,11 +279,69 @@ def _gather(img: np.ndarray, u: np.ndarray, v: np.ndarray, interpolation) -> np.
     return out.reshape((rows * cols,) + img.shape[2:])[:n]
 
 
+EDGE_TOLERANCE_M = 0.01
+"""Two neighbouring depth pixels lie on different surfaces when their depths differ by more than
+this plus 2 % of the depth."""
+
+
+def depth_edges(depth: np.ndarray, grow: int = 0) -> np.ndarray:
+    """(H, W) bool: pixels with valid depth whose 4-neighbour lies on another surface (or has no
+    depth), grown by `grow` pixels (a square)."""
+    d = depth.astype(np.float32, copy=False)
+    pad = np.pad(d, 1, mode="edge")
+    h, w = d.shape
+    slack = np.float32(EDGE_TOLERANCE_M) + np.float32(0.02) * d
+    edge = np.zeros((h, w), bool)
+    for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+        n = pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
+        edge |= (n <= 0) | (np.abs(n - d) > slack)
+    edge &= d > 0
+    if grow:
+        k = np.ones((2 * grow + 1, 2 * grow + 1), np.uint8)
+        edge = cv2.dilate(edge.view(np.uint8), k).astype(bool)
+    return edge
+
+
+def _sample_at_depth(img, depth, mx, my, Z, tolerance_m: float, edges=None) -> np.ndarray:
+    """img (H, W, 3) sampled at the maps (mx, my) bilinearly, except where the four pixels of the
+    bilinear footprint do not all lie on the surface seen (their depth in `depth` (H, W), 0
+    unknown, differs from `Z` (the traced surface's depth-frame depth) by more than the tolerance):
+    there the footprint's pixel nearest in depth to Z. A near surface's edge pixel so never mixes
+    in the far surface beside it, which would draw a light or dark line along every depth edge.
+    Only pixels tracing onto `edges` (`depth_edges(depth, grow=1)`, computed when None) are checked."""
+    out = cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    if edges is None:
+        edges = depth_edges(depth, grow=1)
+    near_edge = cv2.remap(edges.view(np.uint8), mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+    box = _bbox(near_edge > 0)
+    if box is None:
+        return out
+    zl = cv2.remap(depth, mx[box], my[box], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    Zb = Z[box]
+    bad = (near_edge[box] > 0) & (np.abs(zl - Zb) > np.float32(tolerance_m) + np.float32(0.02) * Zb)
+    bv, bu = nonzero2d(bad)
+    if not bv.size:
+        return out
+    bv += box[0].start
+    bu += box[1].start
+    h, w = depth.shape
+    x0, y0 = np.floor(mx[bv, bu]).astype(np.intp), np.floor(my[bv, bu]).astype(np.intp)
+    z = Z[bv, bu]
+    taps = [(np.clip(y0 + dy, 0, h - 1), np.clip(x0 + dx, 0, w - 1)) for dy in (0, 1) for dx in (0, 1)]
+    miss = np.stack([np.where(depth[ty, tx] > 0, np.abs(depth[ty, tx] - z), np.inf) for ty, tx in taps])
+    best = miss.argmin(axis=0)
+    found = np.isfinite(miss.min(axis=0))
+    ty = np.choose(best, [t[0] for t in taps])
+    tx = np.choose(best, [t[1] for t in taps])
+    out[bv[found], bu[found]] = img[ty[found], tx[found]]
+    return out
+
+
 def _background_at_holes(out, background, rig: Rig, hv, hu, mx, my, rounds: int = 2) -> None:
     """Colour pixels uncovered behind the foreground show the background: trace them back at the
     background's own depth (found by fixed-point iteration from the far side's depth: the
     background is smooth) and sample the background there, in place."""
-    color, depth = background
+    color, depth = background[0], background[1]
     if not hv.size or not rig.rotation_is_identity:
         return
     ax, bx, ay, by, _ = _map_coefficients(rig.color, rig.depth, rig, True)
@@ -311,10 +369,10 @@ def color_camera_view(
 
     depth_m: (H, W) the composite's true z-depth in the depth view (foreground where it won the
     z-test, background elsewhere). background: None (black), or (colour (H, W, 3) uint8 sRGB,
-    depth (H, W) float32 m, 0 unknown) of the whole background in the depth view, also where the
-    foreground hides it. foreground: None, or (premultiplied linear RGB (h, w, 3) float32,
-    coverage (h, w) float32, z-depth (h, w) float32 with 0 = none, box (rows, cols)): the rendered
-    pixels inside `box` of the depth view.
+    depth (H, W) float32 m, 0 unknown[, its `depth_edges(depth, grow=1)`]) of the whole
+    background in the depth view, also where the foreground hides it. foreground: None, or
+    (premultiplied linear RGB (h, w, 3) float32, coverage (h, w) float32, z-depth (h, w) float32
+    with 0 = none, box (rows, cols)): the rendered pixels inside `box` of the depth view.
 
     Every colour pixel is traced back into the depth view at the depth of the surface it sees (the
     composite depth splatted into the colour camera with a z-buffer) and the background and the
@@ -333,7 +391,8 @@ def color_camera_view(
     if background is None:
         out = np.zeros((rig.color.height, rig.color.width, 3), np.uint8)
     else:
-        out = cv2.remap(background[0], mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        edges = background[2] if len(background) > 2 else None
+        out = _sample_at_depth(background[0], background[1], mx, my, Z, tolerance_m, edges)
         if hv is not None:
             _background_at_holes(out, background, rig, hv, hu, mx, my)
     if foreground is None:

@@ -28,6 +28,8 @@ def test_posed_rig_joints_equal_fk(side):
     assert result["fit_error_mm"] < 5.0  # our skeleton describes the GLB's own joints
     # no vertex flies off: the whole skin stays within a hand's reach of the root joint
     assert result["max_vertex_reach_m"] < 0.2
+    # with an arm the hand ends at the wrist, inside the tube: no stub turns out of the forearm
+    assert result["beyond_wrist_m"] < 0.005 and result["cut_in_tube"] < 1.0, result
 
 
 def test_labelled_joints_sit_at_the_rendered_mesh_landmarks():

@@ -198,8 +198,23 @@ def test_chroma_export_has_exact_synthhands_background(layers):
     assert (out["depth"][~fg] == 0).all() and (out["depth"][fg] > 0).mean() > 0.8
     col = out["color"]
     assert (col[0, 0] == CHROMA_RGB).all() and (col.reshape(-1, 3) == CHROMA_RGB).all(-1).mean() > 0.8
-    assert not layers["depth"][~fg].any() or layers["depth"][~fg].max() > 0  # the wall is not exported
     assert (out["mask"][layers["mask_object"]] == 3).all()
+
+
+def test_chroma_export_drops_unlabelled_geometry(layers):
+    """A surface in the render that no mask labels (a wall behind the hand) is neither exported
+    as depth nor drawn: those pixels are chroma green with depth 0, the hand's pixels unchanged."""
+    fg = layers["mask_hand"] | layers["mask_object"] | layers["mask_forearm"]
+    walled = dict(layers)
+    walled["depth"] = np.where(fg, layers["depth"], np.float32(1.5))
+    walled["alpha"] = np.ones_like(layers["alpha"])
+    walled["combined"] = np.where(fg[..., None], layers["combined"], np.float32(0.4))
+    assert (walled["depth"][~fg] > 0).all()
+    out = chroma_export(walled, seed=0)
+    assert (out["depth"][~fg] == 0).all() and (out["mask"][~fg] == 0).all()
+    assert (out["color_on_depth"][~fg] == CHROMA_RGB).all()
+    plain = chroma_export(layers, seed=0)
+    assert np.array_equal(out["depth"][fg], plain["depth"][fg])
 
 
 def test_layer_errors_name_the_layer(layers):

@@ -215,7 +215,11 @@ def test_preview_sheet(dataset, tmp_path):
     assert img.shape == (2 * 128, 2 * 488, 3)
     cell = img[4:124, 4 + 160 : 4 + 320]  # depth panel of the first sample
     assert len(np.unique(cell.reshape(-1, 3), axis=0)) > 5  # colour-mapped, not blank
-    assert preview_cli.main([str(dataset), str(tmp_path / "sheet.jpg")]) == 2
+    assert preview_cli.main([str(dataset), str(tmp_path / "sheet.gif")]) == 2
+    # the colour camera's own images at full size (160x120 here), as they are
+    assert preview_cli.main([str(dataset), str(tmp_path / "c.jpg"), "--n", "4", "--panels", "color",
+                             "--width", "160"]) == 0  # fmt: skip
+    assert cv2.imread(str(tmp_path / "c.jpg")).shape == (2 * 128, 2 * 168, 3)
     assert preview_cli.main([str(tmp_path), str(out)]) == 1
 
 

@@ -226,3 +226,41 @@ def test_config_is_validated():
         from_dict(SR300Config, {"min_depth_m": 1.0, "max_depth_m": 0.5})
     with pytest.raises(ConfigError, match="baseline"):
         from_dict(SR300Config, {"projector_offset_x_m": 0.0})
+
+
+def _panel_scene(w=320, h=240):
+    """A near panel (0.45 m, blue) with an anti-aliased left edge in front of a white wall (1.2 m):
+    the photograph's edge column mixes the two, as a rendered or captured RGB-D image does."""
+    depth = np.full((h, w), 1.2, np.float32)
+    color = np.full((h, w, 3), 235, np.uint8)
+    panel = np.array([40, 80, 150], np.uint8)
+    depth[:, 160:250] = 0.45
+    color[:, 160:250] = panel
+    color[:, 160] = (0.5 * panel + 0.5 * 235).astype(np.uint8)  # the edge pixel: half wall
+    color[:, 249] = (0.5 * panel + 0.5 * 235).astype(np.uint8)
+    return depth, color, panel
+
+
+def test_edge_clean_color_keeps_each_surface_its_own_colour():
+    from generator.compositing.bank import edge_clean_color
+
+    depth, color, panel = _panel_scene()
+    clean = edge_clean_color(color, depth)
+    near = depth < 1.0
+    assert (clean[near] == panel).all()
+    assert (clean[~near] == 235).all()
+    assert (clean[:, 170:240] == color[:, 170:240]).all()  # away from edges: untouched
+
+
+def test_colour_view_of_a_depth_edge_draws_no_line():
+    """Every colour pixel that sees the panel shows the panel's colour: neither the photograph's
+    mixed edge pixel nor bilinear sampling across the depth edge puts wall colour on it."""
+    from generator.compositing.bank import edge_clean_color
+
+    depth, color, panel = _panel_scene()
+    rig = Rig.sr300(320, 240)
+    out, zc = color_camera_view(depth, rig, (edge_clean_color(color, depth), depth))
+    on_panel = np.isfinite(zc) & (zc < 0.8)
+    assert on_panel.sum() > 5000
+    err = np.abs(out[on_panel].astype(int) - panel.astype(int)).max(axis=-1)
+    assert err.max() <= 2, np.unique(err, return_counts=True)
