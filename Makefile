@@ -8,7 +8,7 @@ CONFIG   ?= demo
 DATA     ?= data/$(CONFIG)
 WORKERS  ?= 1
 
-.PHONY: setup dataset assets test test-quick test-blender test-slow lint bench clean
+.PHONY: setup dataset assets test test-quick test-blender test-slow lint bench clean tracker-demo
 
 setup: $(STAMP)
 
@@ -25,6 +25,21 @@ dataset: setup
 	$(VENV)/bin/synthhands validate $(DATA)
 	$(VENV)/bin/synthhands preview $(DATA) $(DATA)/preview.png
 	@echo "data set: $(DATA)  (preview: $(DATA)/preview.png)"
+
+# The tracker end to end on a fresh machine, no downloaded weights: generate a training set, train
+# small HALNet and JORNet models, generate a held-out 150-frame sequence, track it (video, sheet)
+# and evaluate it (error table, kinematic ablation). Finished steps are skipped on a rerun.
+TRACKER_DEMO ?= runs/tracker_demo
+TD_SET = --set "data.train=[$(TRACKER_DEMO)/train]" --set "data.val=[$(TRACKER_DEMO)/val]"
+tracker-demo: setup
+	$(VENV)/bin/synthhands build configs/tracker_demo/train.yaml --out $(TRACKER_DEMO)/train --workers 2
+	$(VENV)/bin/synthhands build configs/tracker_demo/val.yaml --out $(TRACKER_DEMO)/val --workers 2
+	test -f $(TRACKER_DEMO)/halnet/best.pt || $(VENV)/bin/synthhands train halnet configs/train/halnet_tracker_demo.yaml $(TD_SET) --set log.out_dir=$(TRACKER_DEMO)/halnet
+	test -f $(TRACKER_DEMO)/jornet/best.pt || $(VENV)/bin/synthhands train jornet configs/train/jornet_tracker_demo.yaml $(TD_SET) --set log.out_dir=$(TRACKER_DEMO)/jornet
+	$(VENV)/bin/synthhands build configs/tracker_demo/test.yaml --out $(TRACKER_DEMO)/test --workers 1
+	$(VENV)/bin/synthhands track $(TRACKER_DEMO)/test --halnet $(TRACKER_DEMO)/halnet/best.pt --jornet $(TRACKER_DEMO)/jornet/best.pt --out $(TRACKER_DEMO)/track
+	$(VENV)/bin/synthhands eval-tracker $(TRACKER_DEMO)/test --halnet $(TRACKER_DEMO)/halnet/best.pt --jornet $(TRACKER_DEMO)/jornet/best.pt --out $(TRACKER_DEMO)/eval --ablation
+	@echo "tracker demo: $(TRACKER_DEMO)/track/*/overlay.mp4, sheet.jpg; errors: $(TRACKER_DEMO)/eval/table.txt"
 
 assets: setup
 	$(VENV)/bin/synthhands assets build

@@ -2,11 +2,17 @@
 
     E(theta) = w_p3 E_pos3D + w_p2 E_pos2D + w_l E_lim + w_t E_temp
 
-Units of the residuals (so of the weights): E_pos3D in mm^2 (per joint), E_pos2D in px^2 (per
-joint, times the 2D confidence), E_lim in degrees^2 (per angle outside its limits), E_temp in
-mm^2 (wrist translation) and degrees^2 (rotation and angles) of the deviation from constant
-velocity. With these units the paper's weights (0.01, 5e-7, 0.03, 1e-3) give a data term that
-dominates, limits that bite a few degrees past the range, and a gentle smoothing.
+Units of the residuals (so of the weights), `FitWeights.units`:
+- "mm" (the default of `fit`): E_pos3D in mm^2 (per joint), E_pos2D in px^2 (per joint, times the
+  2D confidence), E_lim in degrees^2 (per angle outside its limits), E_temp in mm^2 (wrist
+  translation) and degrees^2 (rotation and angles) of the deviation from constant velocity. The
+  paper's weights (0.01, 5e-7, 0.03, 1e-3) then give a dominant 3D term; the 2D term is about
+  1e-5 of it (a 10 mm error seen at 0.5 m is 4.8 px at 320x240: 0.01 x 100 = 1 against
+  5e-7 x 22.6 = 1.1e-5), so a 2D+3D fit cannot differ from a 3D-only fit.
+- "si": metres, pixels, radians. The same weights give a 2D term about 11x the 3D term for a
+  lateral error (1e-6 against 1.1e-5) while depth is the 3D term's alone, limits that act as
+  near-hard bounds and a smoothing a tenth of the 3D term: the sizes at which the paper's
+  ablation (2D, 3D, 2D+3D fits differ) makes sense. The tracker uses "si" (docs/tracker.md).
 
 Solvers, both on the same residuals with analytic Jacobians, batched over frames in numpy:
 - ``method="lm"`` (default): Levenberg-Marquardt. It reaches a lower energy than the paper's
@@ -42,7 +48,13 @@ from handmodel.kinematics import (
 
 DEG = 180.0 / np.pi
 _LIMIT_EPS = 1e-9
-_SCALE_TEMPORAL = np.array([1000.0] * 3 + [DEG] * 23)  # m -> mm, rad -> deg
+UNITS = {"mm": (1000.0, DEG), "si": (1.0, 1.0)}
+"""Residual scale of (metres, radians) per `FitWeights.units`."""
+
+
+def _temporal_scale(units: str) -> np.ndarray:
+    m, rad = UNITS[units]
+    return np.array([m] * 3 + [rad] * 23)
 
 
 @dataclass(frozen=True)
@@ -57,8 +69,12 @@ class FitWeights:
     """w_l, per degree^2 outside a joint limit."""
     temporal: float = 1e-3
     """w_t, per mm^2 / degree^2 of deviation from constant velocity."""
+    units: str = "mm"
+    """"mm" (mm, px, degrees) or "si" (m, px, radians): what the weights are per (module docstring)."""
 
     def __post_init__(self):
+        if self.units not in UNITS:
+            raise ValueError(f"FitWeights.units must be one of {sorted(UNITS)}, got {self.units!r}")
         for name in ("pos3d", "pos2d", "limits", "temporal"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
@@ -299,7 +315,8 @@ class _Problem:
         else:
             x = _forward(theta, self.rest, self.side, self.coupling)
         T = theta.shape[0]
-        s3 = np.sqrt(w.pos3d * self.conf3d)[..., None] * 1000.0  # (T, 21, 1)
+        metre, radian = UNITS[w.units]
+        s3 = np.sqrt(w.pos3d * self.conf3d)[..., None] * metre  # (T, 21, 1)
         parts = [((x - self.targets) * s3).reshape(T, -1)]
         jrows = [(Jx * s3[..., None]).reshape(T, -1, 26)] if jacobian else []
         if self.targets_2d is not None and w.pos2d > 0:
@@ -321,17 +338,21 @@ class _Problem:
             angles = theta[:, 6:]
             lo, hi = sk.JOINT_LIMITS[:, 0], sk.JOINT_LIMITS[:, 1]
             over = angles - np.clip(angles, lo, hi)
-            sl = np.sqrt(w.limits) * DEG
+            sl = np.sqrt(w.limits) * radian
             # active on and beyond a bound: an angle resting on its limit (the closed-form start
             # clips there) must see the penalty in the linear model, or every step overshoots
             active = (angles <= lo + _LIMIT_EPS) | (angles >= hi - _LIMIT_EPS)
             diag_r.append((over * sl, active * sl, slice(6, 26)))
         if self.anchors is not None and w.temporal > 0:
-            # rotation differences are taken on axis-angle vectors; their Jacobian is ~identity
-            # for the small frame-to-frame changes this term is about
-            st = np.sqrt(w.temporal) * _SCALE_TEMPORAL * self.anchor_coef[..., None]  # (T, 3, 26)
+            # the rotation's difference is log(R R_anchor^T), the geodesic one (axis-angle vectors
+            # jump by 2 pi near an angle of pi); its Jacobian for the left-multiplied increments of
+            # `_apply_step` is ~identity for the small frame-to-frame changes this term is about
+            st = np.sqrt(w.temporal) * _temporal_scale(w.units) * self.anchor_coef[..., None]  # (T, 3, 26)
+            R = rotation_matrix(theta[:, 3:6])
             for k in range(3):
-                diag_r.append(((theta - self.anchors[:, k]) * st[:, k], st[:, k], slice(0, 26)))
+                diff = theta - self.anchors[:, k]
+                diff[:, 3:6] = rotation_log(R @ np.swapaxes(rotation_matrix(self.anchors[:, k, 3:6]), -1, -2))
+                diag_r.append((diff * st[:, k], st[:, k], slice(0, 26)))
         r = np.concatenate(parts + [d[0] for d in diag_r], 1)
         if not jacobian:
             return r
@@ -346,6 +367,28 @@ class _Problem:
         return r, H, g
 
 
+def _rot(r: np.ndarray) -> np.ndarray:
+    return rotation_matrix(np.asarray(r, float).reshape(-1, 3))
+
+
+def _extrapolated(prev: np.ndarray, before: np.ndarray) -> np.ndarray:
+    """Constant velocity from `before` to `prev` (26,) one frame on: 2 prev - before, and for the
+    rotation (R_prev R_before^T) R_prev (on the rotation group, not on axis-angle vectors, which
+    jump by 2 pi near an angle of pi)."""
+    out = 2 * prev - before
+    Rp, Rb = _rot(prev[3:6])[0], _rot(before[3:6])[0]
+    out[3:6] = rotation_log(Rp @ Rb.T @ Rp)
+    return out
+
+
+def _midpoint(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(a + b) / 2, the rotation halfway along the geodesic from a to b."""
+    out = (a + b) / 2
+    Ra, Rb = _rot(a[3:6])[0], _rot(b[3:6])[0]
+    out[3:6] = rotation_log(rotation_matrix(rotation_log(Rb @ Ra.T) / 2) @ Ra)
+    return out
+
+
 def _temporal_anchors(theta: np.ndarray, idx: np.ndarray, one_sided: bool):
     """Anchors `(n, 3, 26)` and coefficients `(n, 3)` of frames `idx` of the sequence `theta (T, 26)`.
 
@@ -354,8 +397,9 @@ def _temporal_anchors(theta: np.ndarray, idx: np.ndarray, one_sided: bool):
       s = t-1: 1 * (theta_t - (2 theta_{t-1} - theta_{t-2}))   (the paper's online constant velocity)
       s = t:   2 * (theta_t - (theta_{t-1} + theta_{t+1}) / 2)
       s = t+1: 1 * (theta_t - (2 theta_{t+1} - theta_{t+2}))
-    `one_sided` keeps only the first (online tracking: the future is unknown); where only one past
-    frame exists it anchors to it (zero velocity).
+    The global rotation's anchors and differences are taken on the rotation group (`_extrapolated`,
+    `_midpoint`, `_Problem.residuals`). `one_sided` keeps only the first (online tracking: the future
+    is unknown); where only one past frame exists it anchors to it (zero velocity).
     """
     T = theta.shape[0]
     n = len(idx)
@@ -363,15 +407,15 @@ def _temporal_anchors(theta: np.ndarray, idx: np.ndarray, one_sided: bool):
     coef = np.zeros((n, 3))
     for i, t in enumerate(idx):
         if t >= 2:
-            anchors[i, 0], coef[i, 0] = 2 * theta[t - 1] - theta[t - 2], 1.0
+            anchors[i, 0], coef[i, 0] = _extrapolated(theta[t - 1], theta[t - 2]), 1.0
         elif t == 1 and one_sided:
             anchors[i, 0], coef[i, 0] = theta[0], 1.0
         if one_sided:
             continue
         if 1 <= t <= T - 2:
-            anchors[i, 1], coef[i, 1] = (theta[t - 1] + theta[t + 1]) / 2, 2.0
+            anchors[i, 1], coef[i, 1] = _midpoint(theta[t - 1], theta[t + 1]), 2.0
         if t <= T - 3:
-            anchors[i, 2], coef[i, 2] = 2 * theta[t + 1] - theta[t + 2], 1.0
+            anchors[i, 2], coef[i, 2] = _extrapolated(theta[t + 1], theta[t + 2]), 1.0
     return anchors, coef
 
 
@@ -401,7 +445,8 @@ def _step(problem: _Problem, theta: np.ndarray, damping: np.ndarray, method: str
     # (a gradient step that overshoots predicts a loss: not converged, the step size shrinks)
     converged = (predicted >= 0.0) & (predicted <= tol * np.maximum(energy, 1e-30))
     theta = np.where(better[:, None], candidate, theta)
-    gain_ratio = (energy - cand_energy) / np.maximum(predicted, 1e-300)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # a vanishing prediction
+        gain_ratio = (energy - cand_energy) / np.maximum(predicted, 1e-300)
     energy = np.where(better, cand_energy, energy)
     damping = damping.copy()
     if method == "lm":
@@ -477,6 +522,141 @@ def _fit_sequential(problem: _Problem, theta0, iterations, method, temporal, tol
                 break
         theta[t], energy[t] = th[0], en[0]
     return theta, energy
+
+
+class OnlineFit:
+    """Frame-by-frame fitting, as a tracker runs it: each frame warm-starts from the last fit
+    (unless the closed form starts lower) with the one-sided constant-velocity term against the
+    two frames fitted before it (the paper's E_temp), at most `iterations` steps.
+
+        fitter = OnlineFit(side="left", weights=FitWeights(units="si"), camera=(fx, fy, cx, cy))
+        theta, joints = fitter.step(joints_3d, confidence=c3, joints_2d=uv, confidence_2d=c2)
+        fitter.reset()   # the hand was lost: no warm start, no temporal term
+
+    joints_3d (21, 3) m; confidence (21,) weights of the 3D terms; joints_2d (21, 2) px with
+    `camera`; confidence_2d (21,). Returns theta (26,) and the fitted joints (21, 3).
+    GD's step size carries over from frame to frame like the pose (restarting it at 1 every frame
+    left 20 steps too few, and the constant-velocity term then carried the unconverged rest on: a
+    drift of 3 cm in depth over 60 frames, tests/quick/test_tracker.py); LM's damping restarts.
+    """
+
+    def __init__(self, *, bone_lengths=None, shape_scale=None, side: str = "left", weights=None,
+                 camera=None, iterations: int = 20, method: str = "gd", dip_pip_coupling: bool = False,
+                 tol: float = 1e-7, compiled: bool = True):  # fmt: skip
+        check_side(side)
+        if method not in ("lm", "gd"):
+            raise ValueError(f"method must be 'lm' or 'gd', got {method!r}")
+        self.side, self.method, self.iterations, self.tol = side, method, int(iterations), tol
+        self.weights = weights or FitWeights()
+        self.coupling = dip_pip_coupling
+        self.K = None if camera is None else _camera_matrix(camera)
+        self.set_bone_lengths(bone_lengths, shape_scale)
+        self.history: list[np.ndarray] = []
+        self.final_energy: float | None = None
+        self.compiled = compiled
+        """Solve with the compiled one-frame kernel (`handmodel.fit_kernel`, numba); False: the
+        numpy solver (same energy and steps; about 20x slower per frame)."""
+
+    def set_bone_lengths(self, bone_lengths=None, shape_scale=None) -> None:
+        """Use these bone lengths from the next frame on (a user's calibration)."""
+        self.rest = rest_geometry(bone_lengths, shape_scale)
+        self.bone_lengths = None if bone_lengths is None else np.asarray(bone_lengths, float)
+
+    def reset(self) -> None:
+        self.history = []
+        self.final_energy = None
+
+    def step(self, joints_3d, *, confidence=None, joints_2d=None, confidence_2d=None):
+        targets = check_joints_3d(np.asarray(joints_3d, dtype=float).reshape(1, 21, 3))
+        problem = _Problem(targets, _per_joint(confidence, 1, "confidence"), self.rest, self.side,
+                           self.weights, self.coupling)  # fmt: skip
+        if joints_2d is not None:
+            if self.K is None:
+                raise ValueError("joints_2d given without camera intrinsics (OnlineFit(camera=...))")
+            t2 = np.asarray(joints_2d, dtype=float).reshape(1, 21, 2)
+            if not np.all(np.isfinite(t2)):
+                raise ValueError(
+                    "joints_2d: NaN or infinite values (give confidence_2d=0 for missing joints)"
+                )
+            problem.K, problem.targets_2d = self.K, t2
+            problem.conf2d = _per_joint(confidence_2d, 1, "confidence_2d")
+        if self.history and self.weights.temporal > 0:
+            past = self.history[-2:]
+            if len(past) == 1:
+                anchor = past[0]
+            elif self.compiled:
+                from handmodel import fit_kernel as K
+
+                anchor = K.extrapolate(past[1], past[0])
+            else:
+                anchor = _extrapolated(past[1], past[0])
+            problem.anchors, problem.anchor_coef = anchor[None, None].repeat(3, 1), np.array([[1.0, 0, 0]])
+        carry = self.history and self.method == "gd"
+        damping = self.damping if carry else _initial_damping(1, self.method)
+        if self.compiled:
+            theta, damping, joints = self._solve_compiled(problem, targets, damping[0])
+        else:
+            theta, damping = self._solve_numpy(problem, targets, damping)
+            joints = _forward(theta[None], self.rest, self.side, self.coupling)[0]
+        self.damping = damping
+        self.history = (self.history + [theta])[-2:]
+        return theta, joints
+
+    def _start(self, energy_of, targets):
+        """The last fit when it still explains this frame about as well as it did its own (energy
+        at most 4x the last frame's final energy), else the closed-form start or the last fit,
+        whichever has the lower energy (a fast move, or the first frame)."""
+        closed = lambda: initial_theta(targets, self.rest, self.side)  # noqa: E731
+        if not self.history:
+            return closed()
+        warm = self.history[-1][None]
+        e_warm = energy_of(warm)
+        if self.final_energy is not None and e_warm <= 4.0 * self.final_energy:
+            return warm
+        start = closed()
+        return warm if e_warm < energy_of(start) else start
+
+    def _solve_numpy(self, problem: _Problem, targets, damping):
+        th = self._start(lambda t: (problem.residuals(t, False) ** 2).sum(), targets)
+        energy = None
+        for _ in range(self.iterations):
+            th, energy, damping, converged = _step(problem, th, damping, self.method, self.tol)
+            if converged[0]:
+                break
+        self.final_energy = None if energy is None else float(energy[0])
+        return th[0], damping
+
+    def _solve_compiled(self, problem: _Problem, targets, damping):
+        from handmodel import fit_kernel as K
+
+        params, flags = kernel_arrays(problem)
+        th = self._start(lambda t: K.energy_of(t[0], params, flags), targets)
+        theta, energy, damp = K.solve(th[0].copy(), damping.copy(), self.method == "lm", self.iterations,
+                                      float(self.tol), params, flags)  # fmt: skip
+        self.final_energy = float(energy)
+        return theta, damp[None], K.joints(theta, params, flags)
+
+
+def kernel_arrays(problem: _Problem) -> tuple[np.ndarray, np.ndarray]:
+    """The compiled kernel's inputs for a one-frame problem: (packed float64 parameters,
+    int64 flags: coupling, has 2D, has temporal); `fit_kernel.pack`."""
+    from handmodel import fit_kernel as K
+
+    w = problem.weights
+    metre, radian = UNITS[w.units]
+    rest = problem.rest
+    has2d = problem.targets_2d is not None and w.pos2d > 0
+    has_temp = problem.anchors is not None and w.temporal > 0 and problem.anchor_coef[0, 0] > 0
+    params = K.pack(
+        rest.palm, rest.lengths, rest.frames, sk.ABDUCTION_SIGN, _side_mirror(problem.side), sk.DIP_PIP_RATIO,
+        problem.targets[0], np.sqrt(w.pos3d * problem.conf3d[0]) * metre,
+        problem.K if has2d else np.eye(3), problem.targets_2d[0] if has2d else np.zeros((21, 2)),
+        np.sqrt(w.pos2d * problem.conf2d[0]) if has2d else np.zeros(21),
+        sk.JOINT_LIMITS[:, 0], sk.JOINT_LIMITS[:, 1], np.sqrt(w.limits) * radian if w.limits > 0 else 0.0,
+        problem.anchors[0, 0] if has_temp else np.zeros(26),
+        np.sqrt(w.temporal) * _temporal_scale(w.units) * (problem.anchor_coef[0, 0] if has_temp else 0.0),
+    )  # fmt: skip
+    return params, np.array([problem.coupling, has2d, has_temp], np.int64)
 
 
 def fit(

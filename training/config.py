@@ -47,6 +47,10 @@ class DataConfig:
     """Std. dev. of the Gaussian heatmap targets, in heatmap pixels (1 px = 8 input pixels)."""
     root_noise_mm: float = field(default=25.0, metadata=dict(min=0.0, max=200.0))
     """JORNet: uniform noise in [-n, n] mm on each coordinate of the 3D root (the paper: 25)."""
+    root_depth: str = field(default="sensor", metadata=dict(choices=("sensor", "joint")))
+    """JORNet's crop depth z. `sensor`: the mean valid depth of the 5x5 window at the (noisy) root
+    pixel, plus the z noise, as the tracker measures it at test time (the skin in front of the
+    joint); `joint`: the root joint's own depth plus noise (the paper's text). docs/tracker.md."""
     full_frame: bool = False
     """JORNet: no crop, regress global 3D from the full frame (the paper's single-CNN ablation)."""
     composite: bool = False

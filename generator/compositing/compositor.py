@@ -503,13 +503,18 @@ def composite(
     rig: Rig | None = None,
     color_layers: dict | None = None,
     timings: dict | None = None,
+    appearance_seed: int | None = None,
 ) -> dict:
     """One augmented SR300 sample from one set of render layers.
 
     layers: `generator.dataset.layers` (the render camera is the depth camera); seed: this sample's
     seed; rig: cameras (default: the published SR300 rig at the layers' size); color_layers: the
     same render from the rig's colour camera (`render.color_camera`), which then makes the colour
-    view; timings: a dict that collects seconds per stage (for the benchmark).
+    view; timings: a dict that collects seconds per stage (for the benchmark); appearance_seed:
+    draw what a video keeps from frame to frame (object texture, skin, background and its offset,
+    the colour camera's exposure, white balance, blur and misregistration) from this seed instead
+    of `seed`, which then draws only the sensor's and the colour camera's noise: the frames of one
+    sequence share it (`BuildConfig.sequence_augmentation`).
     Returns dict: color (Hc, Wc, 3) uint8 colour camera view (composited from `color_layers`, else
     warped from the depth view, `generator.sensor.color.color_camera_view`; None with
     `color.color_view: false`);
@@ -532,10 +537,13 @@ def composite(
             f"layers are {w}x{h} but the rig's depth camera is {rig.depth.width}x{rig.depth.height}"
         )
     r = composite_streams(seed)
+    look = r if appearance_seed is None else composite_streams(appearance_seed)
     params: dict = {"seed": int(seed)}
+    if appearance_seed is not None:
+        params["appearance_seed"] = int(appearance_seed)
     clock.lap("setup")  # validation (skipped for Layers), rig, seed streams
 
-    bg_rng = r[CompositeStage.BACKGROUND]
+    bg_rng = look[CompositeStage.BACKGROUND]
     params["background"], bg = _background(L, bg_rng, bank, config.background, rig.depth)
     depth_true, label, rendered = z_composite(L, None if bg is None else bg.depth)
     clock.lap("background")
@@ -552,8 +560,8 @@ def composite(
         rb = rendered[box]
         color_b = Lb["combined"].copy()
         lum_b = luminance(Lb["albedo"])
-        params["object_texture"] = _object_params(r[CompositeStage.OBJECT], bank, config.object_texture)
-        params["skin"] = _skin_params(r[CompositeStage.SKIN], bank, config.skin)
+        params["object_texture"] = _object_params(look[CompositeStage.OBJECT], bank, config.object_texture)
+        params["skin"] = _skin_params(look[CompositeStage.SKIN], bank, config.skin)
         _retexture_object(Lb, color_b, lum_b, params["object_texture"], bank, rb)
         arm_ratio = _swap_skin(Lb, color_b, lum_b, params["skin"], bank, rb)
         lum[box] = lum_b
@@ -576,7 +584,7 @@ def composite(
     depth_m = np.multiply(native, np.float32(config.sensor.depth_unit_m), dtype=np.float32)
     clock.lap("sensor_depth")
 
-    cp = sample_color_params(r[CompositeStage.COLOR], config.color, w)
+    cp = sample_color_params(look[CompositeStage.COLOR], config.color, w)
     params["color"] = cp
     background = None if bg is None else cv2.LUT(bg.color, camera_lut(cp))
     gains = foreground_gains(L, config.color, cp).astype(np.float32)  # auto white balance, exposure

@@ -28,6 +28,8 @@ class Stream(IntEnum):
     # 3 was reserved for "composite" and never drawn from; sample seeds have used 4 from the start
     SAMPLE = 4
     """The seed of each composite (`sample_seed`)."""
+    SEQUENCE = 5
+    """The appearance seed of each (camera, variant) sequence (`sequence_seed`)."""
 
 
 class CompositeStage(IntEnum):
@@ -66,6 +68,12 @@ def sample_seed(seed: int, frame: int, camera_index: int, variant: int) -> int:
     return _seed63(
         np.random.SeedSequence([int(seed), int(Stream.SAMPLE), int(frame), int(camera_index), int(variant)])
     )
+
+
+def sequence_seed(seed: int, camera_index: int, variant: int) -> int:
+    """Appearance seed shared by every frame of one (scene, camera, variant) sequence
+    (`composite(..., appearance_seed=)`)."""
+    return _seed63(np.random.SeedSequence([int(seed), int(Stream.SEQUENCE), int(camera_index), int(variant)]))
 
 
 def composite_streams(seed: int) -> dict[CompositeStage, np.random.Generator]:

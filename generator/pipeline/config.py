@@ -100,6 +100,10 @@ class BuildConfig:
     sampling: SceneSampling = field(default_factory=SceneSampling)
     composite: CompositeConfig = field(default_factory=CompositeConfig)
     """Texture, skin, background and SR300 sensor augmentation (generator/compositor.py)."""
+    sequence_augmentation: bool = False
+    """One augmentation draw (object texture, skin, background, colour camera) per camera and
+    composite variant for all frames of a scene, as in a recorded video (the sensor noise stays
+    per frame); false draws anew every frame (training sets: more variety)."""
     composites_per_render: int = field(default=1, metadata=dict(min=1, max=1000))
     """Training samples made from every rendered (frame, camera): different textures, skin tones,
     backgrounds and sensor noise ("render once, composite many")."""

@@ -253,9 +253,9 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
             render_hand = layers["mask_hand"] & (layers["depth"] > 0)
             for k in range(config.composites_per_render):
                 seed = seeds.sample_seed(plan.seed, frame, ci, k)
-                out = composite(
-                    layers, seed=seed, bank=bank, config=config.composite, rig=rig, color_layers=color_layers
-                )
+                look = seeds.sequence_seed(plan.seed, ci, k) if config.sequence_augmentation else None
+                out = composite(layers, seed=seed, bank=bank, config=config.composite, rig=rig,
+                                color_layers=color_layers, appearance_seed=look)  # fmt: skip
                 key = make_key(f"{plan.name}-a{k}", cam.name, frame)
                 # the labels are facts about the final pixels: read them off the composite
                 annotation = with_pixel_labels(

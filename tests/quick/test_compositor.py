@@ -300,3 +300,18 @@ def test_rendered_backgrounds_go_through_the_sensor_and_captures_do_not(tmp_path
             assert vals.std() > 1.0 and (right == 0).any()
         else:  # the captured depth as it was
             assert (vals == 900).all()
+
+
+def test_appearance_seed_keeps_the_look_and_redraws_the_noise(layers, bank):
+    """Frames of one video (`appearance_seed`): the same background, offset, skin, texture and
+    camera settings; the sensor and colour noise differ from frame to frame."""
+    a = composite(layers, seed=1, bank=bank, appearance_seed=77)
+    b = composite(layers, seed=2, bank=bank, appearance_seed=77)
+    for k in ("background", "skin", "object_texture", "color"):
+        assert a["params"][k] == b["params"][k], k
+    assert not np.array_equal(a["depth"], b["depth"]) and not np.array_equal(a["color"], b["color"])
+    c = composite(layers, seed=1, bank=bank)
+    d = composite(layers, seed=2, bank=bank)
+    assert (
+        c["params"]["background"] != d["params"]["background"] or c["params"]["skin"] != d["params"]["skin"]
+    )

@@ -76,3 +76,25 @@ def test_root_from_heatmap_and_gaussian_targets():
     assert np.abs(root - uv[0]).max() <= 1.0
     np.testing.assert_allclose(from_heatmap_coords(to_heatmap_coords(uv)), uv)
     assert gaussian_heatmaps(np.array([[np.nan, np.nan]]), 4, 4).sum() == 0
+
+
+SIZES = [((480, 640), (320, 240)), ((480, 640), (160, 120)), ((360, 480), (160, 120))]
+
+
+@pytest.mark.parametrize("shape,size", SIZES)
+def test_resize_depth_is_the_mean_of_each_blocks_valid_samples(shape, size):
+    """Random depth with holes, every integer factor path (2, 4: area averaging; 3: block sums)
+    against the definition: per block the rounded mean of its non-zero samples, 0 for none."""
+    rng = np.random.default_rng(1)
+    d = rng.integers(0, 65535, shape).astype(np.uint16)
+    d[rng.random(shape) < 0.4] = 0
+    d[: shape[0] // size[1] * 2, : shape[1] // size[0] * 2] = 0  # whole blocks without depth
+    W, H = size
+    ky, kx = shape[0] // H, shape[1] // W
+    expect = np.zeros((H, W), np.uint16)
+    for r in range(H):
+        for c in range(W):
+            block = d[r * ky : (r + 1) * ky, c * kx : (c + 1) * kx]
+            valid = block[block > 0]
+            expect[r, c] = np.rint(valid.mean()) if valid.size else 0
+    np.testing.assert_array_equal(C.resize_depth(d, W, H), expect)

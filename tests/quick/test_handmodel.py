@@ -246,6 +246,26 @@ def test_temporal_term_lowers_jitter(mode):
     assert err(strong) < err(without)
 
 
+@pytest.mark.parametrize("mode", ["batch", "sequential"])
+def test_temporal_term_is_smooth_through_a_half_turn(mode):
+    """A hand turning through 180 degrees (its axis-angle vector flips sign there, as egocentric
+    views of the back of a hand often do): the constant-velocity term must follow the rotation,
+    not the vectors, or it drags every frame after the flip towards a wrong pose."""
+    n = 30
+    theta = np.zeros((n, 26))
+    theta[:, :3] = [0.0, 0.0, 0.45]
+    angle = np.linspace(np.pi - 0.3, np.pi + 0.3, n)
+    axis = np.array([1.0, 0.3, 0.1]) / np.linalg.norm([1.0, 0.3, 0.1])
+    theta[:, 3:6] = hm.rotation_log(hm.rotation_matrix(axis[None] * angle[:, None]))
+    theta[:, 6:] = 0.3
+    truth = hm.forward_kinematics(theta)
+    noisy = truth + np.random.default_rng(3).normal(0, 0.005, truth.shape)
+    err = lambda r: np.linalg.norm(r.joints - truth, axis=-1).mean() * 1000  # noqa: E731
+    without = hm.fit(noisy, weights=hm.FitWeights(temporal=0.0), mode=mode)
+    strong = hm.fit(noisy, weights=hm.FitWeights(temporal=0.1), mode=mode)
+    assert err(strong) < err(without) < 6.0, (err(strong), err(without))
+
+
 def test_2d_term_pulls_projections_onto_their_targets():
     theta = random_poses(10, seed=13)
     joints = hm.forward_kinematics(theta)

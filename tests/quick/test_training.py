@@ -110,24 +110,44 @@ def test_samples_shapes_and_root_noise(stick):
     h = FrameDataset([stick], "halnet", config(HALNetConfig, stick), train=True)[0]
     assert h["input"].shape == (4, 64, 80) and h["heatmaps"].shape == (21, 8, 10)
     assert h["input"][0].max() <= 1.0 and h["input"][1:].max() <= 1.0
-    cfg = config(JORNetConfig, stick)
+    cfg = config(JORNetConfig, stick, data={"root_depth": "joint"})
     clean = FrameDataset([stick], "jornet", cfg, train=False)[1]
     assert clean["input"].shape == (4, 48, 48) and clean["heatmaps"].shape == (21, 6, 6)
     # without noise the crop's root is the ground-truth root, up to rounding to a pixel
     assert np.abs(clean["joints"][ROOT]).max() < 0.004
     noisy = FrameDataset([stick], "jornet", cfg, train=True)
+
+    def seeded(s):
+        c = config(JORNetConfig, stick, data={"seed": s, "root_depth": "joint"})
+        return FrameDataset([stick], "jornet", c, train=True)[1]["root_3d"]
+
     offsets = np.array(
-        [noisy[1]["root_3d"] - clean["root_3d"] for _ in range(1)]
-        + [
-            FrameDataset([stick], "jornet", config(JORNetConfig, stick, data={"seed": s}), train=True)[1][
-                "root_3d"
-            ]
-            - clean["root_3d"]
-            for s in range(1, 8)
-        ]
+        [noisy[1]["root_3d"] - clean["root_3d"]] + [seeded(s) - clean["root_3d"] for s in range(1, 8)]
     )
     assert np.abs(offsets[:, 2]).max() <= 0.025 + 1e-6 and np.abs(offsets).max() > 0.002
     np.testing.assert_array_equal(noisy[1]["input"], noisy[1]["input"])  # seeded: same sample twice
+
+
+def test_jornet_sensor_root_depth_is_the_5x5_depth_in_front_of_the_joint(stick):
+    """`data.root_depth: sensor` (the default): the crop's z is the mean valid depth of the 5x5
+    window at the root pixel, read here from the sample's own depth image, as the tracker does."""
+    import cv2
+
+    from generator.dataset.codec import decode_any
+    from generator.dataset.shards import IndexedShards
+
+    cfg = config(JORNetConfig, stick)
+    assert cfg.data.root_depth == "sensor"
+    s = FrameDataset([stick], "jornet", cfg, train=False)[1]
+    data, meta = decode_any(IndexedShards(stick).raw(1), images=("depth",))
+    depth = cv2.resize(data["depth"], (80, 64), interpolation=cv2.INTER_NEAREST_EXACT).astype(float)
+    fx, fy, cx, cy = s["intrinsics"]
+    root = np.array(meta["joints_3d"])[ROOT]
+    u, v = (int(round(c)) for c in (fx * root[0] / root[2] + cx, fy * root[1] / root[2] + cy))
+    window = depth[v - 2 : v + 3, u - 2 : u + 3]
+    expected = window[(window > 0) & (window < 1000)].mean() / 1000.0
+    assert s["crop"][3] == pytest.approx(expected, abs=2e-3)
+    assert abs(s["crop"][3] - root[2]) > 2e-3  # not the joint's own depth
 
 
 def overfit(task, cls, stick, steps, lr):

@@ -56,13 +56,25 @@ def halnet_sample(frame: dict, cfg, rng: np.random.Generator | None = None) -> d
     return {"input": C.stack_channels(depth, color), "heatmaps": hm, **_common(frame, intr, uv)}
 
 
-def noisy_root(frame: dict, intr, noise_mm: float, rng: np.random.Generator | None):
-    """Ground-truth root + uniform noise in [-n, n] mm per axis -> (integer (u, v), z m)."""
+def noisy_root(frame: dict, intr, noise_mm: float, rng: np.random.Generator | None, depth_m=None):
+    """Ground-truth root + uniform noise in [-n, n] mm per axis -> (integer (u, v), z m).
+
+    With `depth_m` (the frame's depth, far = 1.0) z is the sensor's: the mean valid depth of the
+    5x5 window at (u, v) (`crop.root_depth`, what the tracker measures) plus the z noise, or the
+    noisy joint depth where that window holds no valid depth."""
     root = frame["joints_3d"][ROOT].copy()
+    noise = np.zeros(3)
     if rng is not None and noise_mm > 0:
-        root += rng.uniform(-noise_mm, noise_mm, 3) / 1000.0
+        noise = rng.uniform(-noise_mm, noise_mm, 3) / 1000.0
+    root += noise
     u, v = np.rint(project(root, intr)).astype(int)
-    return int(u), int(v), float(root[2])
+    z = float(root[2])
+    if depth_m is not None:
+        h, w = depth_m.shape
+        sensed = C.root_depth(depth_m, int(np.clip(u, 0, w - 1)), int(np.clip(v, 0, h - 1)))
+        if np.isfinite(sensed):
+            z = sensed + float(noise[2])
+    return int(u), int(v), z
 
 
 def jornet_sample(frame: dict, cfg, rng: np.random.Generator | None = None) -> dict:
@@ -80,7 +92,7 @@ def jornet_sample(frame: dict, cfg, rng: np.random.Generator | None = None) -> d
         out.update(joints=frame["joints_3d"][joints].astype(np.float32), root_3d=np.zeros(3, np.float32))
         out["crop"] = np.array([0, 0, 0, 0], np.float32)
         return out
-    u, v, z = noisy_root(frame, intr, d.root_noise_mm, rng)
+    u, v, z = noisy_root(frame, intr, d.root_noise_mm, rng, depth if d.root_depth == "sensor" else None)
     crop = C.make_crop(u, v, z, d.frame_width, d.crop_size)
     cd, cc = C.crop_inputs(depth, color, crop)
     root_3d = backproject(np.array([u, v]), z, intr)  # the exact point the crop is centred on
