@@ -46,9 +46,16 @@ def _seed63(sequence: np.random.SeedSequence) -> int:
     return int(sequence.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
 
 
-def scene_seed(build_seed: int, index: int) -> int:
-    """The recorded seed of scene `index` (63-bit)."""
-    state = np.random.SeedSequence([int(build_seed), int(index)]).generate_state(2, dtype=np.uint64)
+SPLIT_TAGS = {"all": (), "train": (1, 0x5A17), "test": (2, 0x5A17)}
+"""Extra entropy of the scene seeds of a held-out split (`generator.dataset.splits`)."""
+
+
+def scene_seed(build_seed: int, index: int, split: str = "all") -> int:
+    """The recorded seed of scene `index` (63-bit). `train` and `test` builds draw from streams
+    tagged with their split, so their scene seeds never meet (but by a 2^-63 chance), whatever the
+    build seeds; `all` is the plain stream."""
+    key = [int(build_seed), int(index), *SPLIT_TAGS[split]]
+    state = np.random.SeedSequence(key).generate_state(2, dtype=np.uint64)
     return int(state[0] >> np.uint64(1))
 
 

@@ -146,6 +146,16 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as err:
         print(f"synthhands build: {err}", file=sys.stderr)
         return 2
+    from generator.dataset.splits import restrict
+
+    catalogue = restrict(catalogue, config.split)
+    for kind in ("texture", "background") if config.split != "all" else ():
+        if kind == "background" and not config.composite.background.enabled:
+            continue
+        if not catalogue[kind]:
+            print(f"synthhands build: split {config.split!r}: the asset set holds no {kind} of that split "
+                  f"(`backgrounds: full` or more textures)", file=sys.stderr)  # fmt: skip
+            return 2
     return run_build(config, resolved, out, catalogue, paths, part, parts, args)
 
 

@@ -88,6 +88,11 @@ class BuildConfig:
     name: str = "dataset"
     seed: int = field(default=0, metadata=dict(min=0, max=2**63 - 1))
     """The build seed; every scene's seed derives from it and the scene index."""
+    split: str = field(default="all", metadata=dict(choices=("all", "train", "test")))
+    """Which part of the world the build draws from (`generator.dataset.splits`): `train` and
+    `test` use disjoint backgrounds and object textures, and scene seeds from disjoint streams, so a
+    test set never shares a background, texture, object instance or motion with a training set
+    (whatever their build seeds); `all` draws from everything (the default)."""
     groups: list[SceneGroup] = field(default_factory=lambda: [SceneGroup()])
     """The scene groups, in order (scene indices run through the groups)."""
     frames_per_scene: int = field(default=4, metadata=dict(min=1, max=100_000))

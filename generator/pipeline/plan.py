@@ -56,7 +56,7 @@ def plan_scene(config: BuildConfig, index: int, catalogue: dict[str, list[str]])
     from handmodel import shape_scale_for
 
     group = config.group_of(index)
-    seed = seeds.scene_seed(config.seed, index)
+    seed = seeds.scene_seed(config.seed, index, config.split)
     rng = seeds.stream(seed, seeds.Stream.SCENE)
     sampling = config.sampling
     side = str(rng.choice(sampling.sides))

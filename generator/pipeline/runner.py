@@ -259,8 +259,9 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
                 key = make_key(f"{plan.name}-a{k}", cam.name, frame)
                 # the labels are facts about the final pixels: read them off the composite
                 annotation = with_pixel_labels(
-                    base, out, render_hand, key=key, seed=seed, augmentation=out["params"], variant=k
-                )
+                    base, out, render_hand, key=key, seed=seed, augmentation=named_draws(out["params"], ctx),
+                    variant=k,
+                )  # fmt: skip
                 images = {n: out[n] for n in ("color", "color_on_depth", "depth", "mask")}
                 yield encode_sample(key, images, annotation), (raw if k == 0 else None)
 
@@ -268,6 +269,16 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
 # ---------------------------------------------------------------------------------------------
 # one shard
 # ---------------------------------------------------------------------------------------------
+def named_draws(params: dict, ctx: BuildContext) -> dict:
+    """The compositor's draws with the asset id beside each bank index (`id`), so an annotation
+    names the background, texture and skin it shows (the bank is `make_bank`'s, in catalogue order)."""
+    out = dict(params)
+    for stage, kind in (("background", "background"), ("object_texture", "texture"), ("skin", "skin")):
+        if out.get(stage) is not None:  # the index is under the kind's own name
+            out[stage] = {**out[stage], "id": ctx.catalogue[kind][out[stage][kind]]}
+    return out
+
+
 def make_bank(ctx: BuildContext):
     from generator.compositing.bank import AugmentationBank
 

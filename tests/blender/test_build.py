@@ -185,3 +185,24 @@ def broken(*a, **k):
 cli.prepare_assets = broken
 sys.exit(cli.main([sys.argv[1], "--out", sys.argv[2]]))
 """
+
+
+def test_test_split_build_draws_only_held_out_assets(tmp_path):
+    """`split: test` (generator/dataset/splits.py): every sample's background and object texture
+    is a held-out one, named in its annotation; a split with no background in the bank is refused."""
+    from generator.dataset.splits import asset_split
+
+    small = dict(groups=[{"sex": "male", "with_object": True, "scenes": 1}], frames_per_scene=1,
+                 cameras=["head_centre"], raw_layers=False, split="test")  # fmt: skip
+    data = tmp_path / "test"
+    build(write_config(tmp_path / "test.yaml", **small), data)
+    anns = [decode_annotation(b) for b in annotations(data).values()]
+    assert anns and shards.read_manifest(data)["config"]["split"] == "test"
+    for a in anns:
+        aug = a["augmentation"]
+        assert asset_split(aug["background"]["id"]) == "test", aug["background"]
+        assert asset_split(aug["object_texture"]["id"]) == "test", aug["object_texture"]
+    # a one-background bank holds desk-000, a held-out background: nothing for a train build
+    no_train = write_config(tmp_path / "refused.yaml", **{**small, "backgrounds": "1", "split": "train"})
+    proc = build(no_train, tmp_path / "refused", check=False)
+    assert proc.returncode == 2 and "no background of that split" in proc.stderr

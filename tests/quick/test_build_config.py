@@ -105,3 +105,35 @@ def test_refuses_a_folder_made_from_another_config(tmp_path, capsys):
     assert not (out / "shards").exists()
     with pytest.raises(ConfigError, match=r"differs in: frames_per_scene, groups\)"):
         build.check_build_dir(out, dict(to_dict(cfg), frames_per_scene=7, groups=[]))
+
+
+def test_train_and_test_splits_share_no_background_texture_or_scene():
+    """The held-out split (generator/dataset/splits.py): a test build's backgrounds, textures and
+    scene seeds are never a train build's, whatever the build seeds; `all` is unchanged."""
+    import numpy as np
+
+    from generator.dataset.splits import asset_split, restrict
+
+    cat = {**CATALOGUE, "background": [f"background/desk-{i:03d}" for i in range(40)],
+           "texture": [f"texture/marble-{i:03d}" for i in range(60)]}  # fmt: skip
+    train, test = restrict(cat, "train"), restrict(cat, "test")
+    for kind in ("background", "texture"):
+        assert set(train[kind]).isdisjoint(test[kind]) and set(train[kind]) | set(test[kind]) == set(
+            cat[kind]
+        )
+        assert 0.1 < len(test[kind]) / len(cat[kind]) < 0.35  # about a fifth held out
+    assert train["skin"] == test["skin"] == cat["skin"] and restrict(cat, "all") == cat
+    assert asset_split("texture/marble-007") == asset_split("texture/marble-007")
+    base = load_config(CONFIGS / "small.yaml", BuildConfig)
+    tr = load_config(CONFIGS / "small.yaml", BuildConfig, {"split": "train"})
+    te = load_config(CONFIGS / "small.yaml", BuildConfig, {"split": "test", "seed": base.seed})
+    plans = [plan.plan_scene(te, i, test) for i in range(te.total_scenes)]
+    assert all(p.object_texture_id in test["texture"] for p in plans if p.with_object)
+    seeds_train = {seeds.scene_seed(s, i, "train") for s in (0, 7, 2017) for i in range(300)}
+    seeds_test = {seeds.scene_seed(s, i, "test") for s in (0, 7, 2017) for i in range(300)}
+    assert seeds_train.isdisjoint(seeds_test) and len(seeds_test) == 900
+    assert plans[3].seed == seeds.scene_seed(base.seed, 3, "test") != plan.plan_scene(tr, 3, train).seed
+    state = np.random.SeedSequence([base.seed, 3]).generate_state(2, dtype=np.uint64)
+    assert plan.plan_scene(base, 3, cat).seed == int(state[0] >> np.uint64(1))  # `all`: as before
+    with pytest.raises(ConfigError, match="split"):
+        load_config(CONFIGS / "small.yaml", BuildConfig, {"split": "holdout"})
