@@ -8,7 +8,7 @@ CONFIG   ?= demo
 DATA     ?= data/$(CONFIG)
 WORKERS  ?= 1
 
-.PHONY: setup dataset assets test test-quick test-blender test-slow lint bench clean tracker-demo
+.PHONY: setup dataset assets test test-quick test-blender test-slow lint bench clean tracker-demo ablations
 
 setup: $(STAMP)
 
@@ -40,6 +40,14 @@ tracker-demo: setup
 	$(VENV)/bin/synthhands track $(TRACKER_DEMO)/test --halnet $(TRACKER_DEMO)/halnet/best.pt --jornet $(TRACKER_DEMO)/jornet/best.pt --out $(TRACKER_DEMO)/track
 	$(VENV)/bin/synthhands eval-tracker $(TRACKER_DEMO)/test --halnet $(TRACKER_DEMO)/halnet/best.pt --jornet $(TRACKER_DEMO)/jornet/best.pt --out $(TRACKER_DEMO)/eval --ablation
 	@echo "tracker demo: $(TRACKER_DEMO)/track/*/overlay.mp4, sheet.jpg; errors: $(TRACKER_DEMO)/eval/table.txt"
+
+# The paper's ablations: builds, trains every variant, evaluates all on one held-out test set and
+# writes $(ABLATIONS)/report/results.md. SCALE=tiny (minutes), mini (2 CPU cores, <= 2 hours),
+# paper (a GPU machine or a cluster). Resumes where it stopped.
+SCALE ?= mini
+ABLATIONS ?= runs/ablations/$(SCALE)
+ablations: setup
+	$(VENV)/bin/synthhands ablations $(SCALE) --out $(ABLATIONS) $(if $(EGODEXTER),--egodexter $(EGODEXTER))
 
 assets: setup
 	$(VENV)/bin/synthhands assets build

@@ -31,6 +31,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "export-usd": ("generator.pipeline.export_usd", "export the scene of one sample as USD"),
     "train": ("training.cli", "train HALNet or JORNet"),
     "eval": ("training.eval_cli", "evaluate a checkpoint: errors and PCK curves"),
+    "ablations": ("training.ablations", "the paper's ablations on a held-out test set, with a report"),
     "track": ("tracker.cli", "run the reference tracker on recorded RGB-D sequences"),
     "eval-tracker": ("tracker.eval_cli", "track sequences with ground truth: errors, PCK curves, ablation"),
 }
