@@ -41,8 +41,9 @@ def _parser() -> argparse.ArgumentParser:
         "--update-hashes", action="store_true", help="regenerate and write the sha256 pins into the manifest"
     )
     b.add_argument("-q", "--quiet", action="store_true")
-    v = sub.add_parser("verify", help="re-hash every built asset")
+    v = sub.add_parser("verify", help="re-hash every built asset; list what is not built yet")
     v.add_argument("--kind", action="append", choices=KINDS)
+    v.add_argument("--complete", action="store_true", help="an asset that is not built is an error too")
     ls = sub.add_parser("list", help="list the assets and whether they are built")
     ls.add_argument("--kind", action="append", choices=KINDS)
     bag = sub.add_parser("import-bag", help="RealSense .bag -> a capture folder (needs pyrealsense2)")
@@ -81,12 +82,7 @@ def main(argv: list[str]) -> int:
         if args.cmd == "build":
             return _build(store, args)
         if args.cmd == "verify":
-            ids = _select(store, args.kind)
-            problems = store.verify(ids)
-            for line in problems:
-                print(line, file=sys.stderr)
-            print(f"verified {len(ids) - len(problems)}/{len(ids)} assets in {store.cache_dir}")
-            return 1 if problems else 0
+            return _verify(store, _select(store, args.kind), args.complete)
         if args.cmd == "list":
             for asset_id in _select(store, args.kind):
                 e = store.entry(asset_id)
@@ -106,6 +102,24 @@ def main(argv: list[str]) -> int:
         sys.stderr.close()
         return 0
     return 2
+
+
+def _verify(store, ids: list[str], complete: bool) -> int:
+    """Exit 1 on a built asset whose hash is wrong (or, with `complete`, on one not built)."""
+    problems = store.verify(ids, complete=complete)
+    for line in problems:
+        print(line, file=sys.stderr)
+    unbuilt = store.missing(ids)
+    built = len(ids) - len(unbuilt)
+    wrong = len(problems) - (len(unbuilt) if complete else 0)
+    print(f"verified {built - wrong}/{built} built assets in {store.cache_dir}")
+    if unbuilt:
+        kinds = sorted({store.entry(i).kind for i in unbuilt})
+        print(
+            f"not built: {len(unbuilt)} ({', '.join(kinds)}); a build fetches what it draws, "
+            "`synthhands assets build` builds them all"
+        )
+    return 1 if problems else 0
 
 
 def _build(store, args) -> int:

@@ -264,13 +264,18 @@ class AssetStore:
             tmp.unlink(missing_ok=True)
 
     # ---- verify ---------------------------------------------------------------------------------
-    def verify(self, ids: Iterable[str] | None = None) -> list[str]:
-        """Re-hash every built asset (all, or `ids`); returns problems (empty = all good), one per line."""
+    def verify(self, ids: Iterable[str] | None = None, *, complete: bool = False) -> list[str]:
+        """Re-hash every built asset (all, or `ids`); returns problems (empty = all good), one per line.
+
+        An asset that is not built is a state, not a problem: builds fetch what they draw, and the
+        default data set draws no manifest object. `complete=True` makes it one (a full mirror).
+        """
         problems = []
         for asset_id in self.ids() if ids is None else ids:
             loc = self.location(asset_id)
             if not loc.exists():
-                problems.append(f"{asset_id}: missing from {self.cache_dir}")
+                if complete:
+                    problems.append(f"{asset_id}: not built in {self.cache_dir}")
                 continue
             expected = self.expected_sha256(asset_id)
             got = tree_sha256(loc)

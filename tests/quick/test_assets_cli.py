@@ -19,10 +19,22 @@ def _small_manifest(tmp_path, mutate=None):
 
 def test_build_verify_list(tmp_path, capsys):
     m, cache = _small_manifest(tmp_path), str(tmp_path / "cache")
-    assert main(["--cache", cache, "--manifest", m, "verify"]) == 1
-    assert "missing" in capsys.readouterr().err
+    # not built is a state (a build fetches what it draws), an error only with --complete
+    assert main(["--cache", cache, "--manifest", m, "verify"]) == 0
+    assert "not built: 2 (texture)" in capsys.readouterr().out
+    assert main(["--cache", cache, "--manifest", m, "verify", "--complete"]) == 1
+    assert "texture/noise-000: not built" in capsys.readouterr().err
+    assert main(["--cache", cache, "--manifest", m, "build", "-q", "--id", "texture/noise-000"]) == 0
+    assert main(["--cache", cache, "--manifest", m, "verify"]) == 0
+    assert "verified 1/1 built" in capsys.readouterr().out
     assert main(["--cache", cache, "--manifest", m, "build", "-q"]) == 0
-    assert "built 2 assets" in capsys.readouterr().out
+    assert "built 1 assets" in capsys.readouterr().out
+    assert main(["--cache", cache, "--manifest", m, "verify", "--complete"]) == 0
+    # a built asset whose bytes changed fails verify whatever else is built
+    next(p for p in (tmp_path / "cache").rglob("*.png")).write_bytes(b"tampered")
+    assert main(["--cache", cache, "--manifest", m, "verify"]) == 1
+    assert "mismatch" in capsys.readouterr().err
+    assert main(["--cache", cache, "--manifest", m, "build", "-q"]) == 0
     assert main(["--cache", cache, "--manifest", m, "verify"]) == 0
     assert main(["--cache", cache, "--manifest", m, "list"]) == 0
     out = capsys.readouterr().out

@@ -11,7 +11,7 @@ import pytest
 from generator.dataset import codec
 from generator.dataset import shards as sh
 from generator.dataset.annotation import Annotation
-from generator.dataset.calibration import Intrinsics, project
+from generator.dataset.calibration import SR300_DEPTH, Intrinsics, project
 from generator.dataset.readers.synthhands import SynthHandsReader
 from generator.pipeline import export_synthhands as export_cli
 from generator.pipeline import export_usd as usd_cli
@@ -251,7 +251,8 @@ def test_stats(dataset, tmp_path, capsys):
 
 def test_export_synthhands_reads_back(dataset, tmp_path, capsys):
     out = tmp_path / "SynthHands"
-    assert cli.main(["export-synthhands", str(dataset), str(out), "--chunk-frames", "2"]) == 0
+    args = [str(dataset), str(out), "--chunk-frames", "2", "--size", "native"]
+    assert cli.main(["export-synthhands", *args]) == 0
     reader = SynthHandsReader(out)
     assert len(reader) == 24
     info = json.loads((out / "synthhands_export.json").read_text())
@@ -278,6 +279,40 @@ def test_export_synthhands_reads_back(dataset, tmp_path, capsys):
     assert export_cli.main([str(dataset), str(out)]) == 1  # refuses to overwrite
     assert "already exists" in capsys.readouterr().err
     assert not (tmp_path / "SynthHands.partial").exists()
+
+
+def test_export_synthhands_refuses_other_sizes_or_resamples_with_true_labels(dataset, tmp_path, capsys):
+    """A 160x120 data set: refused without --size (public loaders assume 640x480 intrinsics); with
+    --size 640x480 each joint's depth pixel under the 640x480 SR300 intrinsics holds the depth that
+    the 160x120 image holds at the joint's 160x120 pixel."""
+    out = tmp_path / "SynthHands"
+    assert export_cli.main([str(dataset), str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "160x120" in err and "--size 640x480" in err and "--size native" in err
+    assert not out.exists() and not (tmp_path / "SynthHands.partial").exists()
+
+    assert export_cli.main([str(dataset), str(out), "--size", "640x480"]) == 0
+    info = json.loads((out / "synthhands_export.json").read_text())
+    assert info["resampled_to"] == "640x480"
+    assert info["intrinsics"]["head_centre"]["depth"] == SR300_DEPTH.to_dict()
+    originals = {k: (imgs, ann) for k, imgs, ann in sh.iter_samples(dataset)}
+    reader, stems = SynthHandsReader(out), {v: k for k, v in info["frames"].items()}
+    checked = 0
+    for i in range(len(reader)):
+        frame = reader[i]
+        imgs, ann = originals[stems[frame["ref"].stem.relative_to(out).as_posix()]]
+        assert frame["depth"].shape == (480, 640) and frame["color"].shape == (480, 640, 3)
+        np.testing.assert_allclose(frame["joints_3d"], ann["joints_3d"], atol=1e-7)
+        j = np.asarray(ann["joints_3d"])
+        small = project(j, Intrinsics.from_dict(ann["intrinsics"]))
+        big = project(j, SR300_DEPTH)
+        for (u, v), (U, V) in zip(small, big):
+            if min(abs(u % 1 - 0.5), abs(v % 1 - 0.5)) < 0.2 or not (0 <= u < 159 and 0 <= v < 119):
+                continue  # near a pixel boundary the nearest source pixel is ambiguous
+            src = imgs["depth"][int(round(v)), int(round(u))]
+            assert frame["depth"][int(round(V)), int(round(U))] == src
+            checked += src > 0
+    assert checked > 100
 
 
 def test_export_synthhands_leaves_nothing_on_failure(copy, tmp_path, capsys):
