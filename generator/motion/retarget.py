@@ -119,7 +119,8 @@ def detect_units(joints: np.ndarray, source: str = "<joints>") -> str:
         if lo <= palm <= hi:
             return unit
     raise RetargetInputError(
-        f"{source}: wrist to middle MCP is {palm:.4g} units; no unit (m, cm, mm) makes that a hand "
+        f"{source}: frames 0-{len(joints) - 1}: wrist to middle MCP is {palm:.4g} units (median); "
+        "no unit (m, cm, mm) makes that a hand "
         f"({PALM_RANGE_M[0] * 1000:.0f}-{PALM_RANGE_M[1] * 1000:.0f} mm). Wrong joint order or units?"
     )
 

@@ -23,6 +23,8 @@ from importlib import metadata
 from pathlib import Path
 
 from generator.config import ConfigError, load_config, merge, parse_override, to_dict
+from generator.motion.iwer import IwerParseError
+from generator.motion.retarget import RetargetInputError
 from generator.pipeline import runner
 from generator.pipeline.config import BuildConfig
 
@@ -85,29 +87,124 @@ def prepare_assets(
     return catalogue, paths
 
 
-def check_build_dir(out: Path, resolved: dict) -> None:
-    """Refuse to mix two different builds in one folder; record the config of a new one."""
+def _comparable(resolved: dict) -> dict:
+    """The resolved config without groups' default (procedural) motion, so that folders built
+    before groups had a motion source still resume."""
+    from generator.pipeline.config import MotionSource
+
+    default = to_dict(MotionSource())
+    groups = [{k: v for k, v in g.items() if not (k == "motion" and v == default)}
+              for g in resolved.get("groups", [])]  # fmt: skip
+    return {**resolved, "groups": groups} if "groups" in resolved else resolved
+
+
+def check_build_dir(out: Path, resolved: dict, captured: dict | None = None) -> None:
+    """Refuse to mix two different builds in one folder; record the config of a new one.
+
+    captured: {config entry: sha256} of the captured motion inputs (`read_captures`); a build
+    resumed after a capture changed is refused, naming the input."""
     from generator.dataset.shards import write_json_atomic
 
+    captured = captured or {}
     record = out / BUILD_JSON
     if record.exists():
         import json
 
         try:
-            previous = json.loads(record.read_text())["config"]
+            data = json.loads(record.read_text())
+            previous = data["config"]
         except (ValueError, KeyError) as err:
             raise ConfigError(
                 f"{record}: unreadable build record ({err}); remove it or use a new --out"
             ) from err
-        if previous != resolved:
-            changed = sorted(k for k in set(previous) | set(resolved) if previous.get(k) != resolved.get(k))
+        previous, now = _comparable(previous), _comparable(resolved)
+        if previous != now:
+            changed = sorted(k for k in set(previous) | set(now) if previous.get(k) != now.get(k))
             raise ConfigError(
                 f"{out} holds a build of a different config (differs in: {', '.join(changed)}); "
                 "use a new --out folder or the same config to resume"
             )
+        before = data.get("captured_motion", {})
+        changed = sorted(k for k in set(before) | set(captured) if before.get(k) != captured.get(k))
+        if changed:
+            raise ConfigError(
+                f"{out}: captured motion changed since this build began ({', '.join(changed)}: content "
+                "hash differs); use a new --out folder or restore the capture to resume"
+            )
         return
     out.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(record, {"config": resolved, "versions": _versions()}, indent=1)
+    record_data = {"config": resolved, "versions": _versions()}
+    if captured:
+        record_data["captured_motion"] = captured
+    write_json_atomic(record, record_data, indent=1)
+
+
+MOTION_DIR = "motion"
+"""The build folder's cache of retargeted captured clips, `{sha256[:24]}.npz` each."""
+
+
+def read_captures(config: BuildConfig) -> dict:
+    """Every captured input of the build's groups, read and checked: {entry: Capture}.
+
+    Runs before anything is written: a bad input (NaN, missing joint, a clip shorter than one
+    scene's window, units that fit no hand) raises `RetargetInputError` naming file and frame."""
+    from generator.motion.captured import read_capture
+
+    out = {}
+    for group in config.groups:
+        m = group.motion
+        if group.scenes == 0 or m.share == 0.0:
+            continue
+        for entry in m.captured:
+            if entry not in out:
+                out[entry] = read_capture(
+                    entry, units=m.units, fps=m.fps, side=m.side, min_frames=config.captured_window
+                )
+    return out
+
+
+def retarget_captures(config: BuildConfig, captures: dict, out: Path, log=print) -> tuple[dict, list]:
+    """Retargeted clips {entry: MotionSequence} (from the build's cache where present, else fitted
+    now, in memory) and the per-group cache paths; object groups are checked for a grasp window.
+    Nothing is written (`write_clip_cache` does, once the build folder is accepted)."""
+    from generator.motion import captured as cap
+    from generator.motion.sequence import MotionFileError, load_npz
+
+    clips = {}
+    for entry, capture in captures.items():
+        path = cap.cache_path(out / MOTION_DIR, capture.sha256)
+        try:
+            clips[entry] = load_npz(path) if path.is_file() else None
+        except MotionFileError:
+            clips[entry] = None  # a damaged cache file is fitted again (and rewritten)
+        if clips[entry] is None:
+            log(f"retargeting captured motion {entry} ...")
+            clips[entry] = cap.retarget_capture(capture)
+    paths = []
+    for g, group in enumerate(config.groups):
+        m = group.motion
+        used = [e for e in m.captured if e in clips]
+        paths.append([str(cap.cache_path(out / MOTION_DIR, captures[e].sha256)) for e in used])
+        if used and group.with_object:
+            kinds = {e: cap.grasp_kind(clips[e].theta[:, 6:], clips[e].side) for e in used}
+            frames, step = config.frames_per_scene, config.frame_step
+            if not any(len(cap.window_starts(clips[e].n_frames, frames, step, kinds[e])) for e in used):
+                raise cap.RetargetInputError(
+                    f"groups[{g}].motion.captured: no clip ({', '.join(used)}) has a window of "
+                    f"{config.frames_per_scene} frames {config.frame_step} apart where every frame is a "
+                    "grasp (docs/motion.md: captured motion with objects)"
+                )
+    return clips, paths
+
+
+def write_clip_cache(captures: dict, clips: dict, out: Path) -> None:
+    """Write the clips not yet cached (atomically: temporary name, then rename)."""
+    from generator.motion.captured import cache_path
+
+    for entry, capture in captures.items():
+        path = cache_path(out / MOTION_DIR, capture.sha256)
+        if not path.is_file():
+            clips[entry].save_npz(path)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -136,14 +233,18 @@ def main(argv: list[str] | None = None) -> int:
             raise ConfigError(f"--workers: must be >= 1, got {args.workers}")
         out = Path(args.out)
         resolved = to_dict(config)
-        check_build_dir(out, resolved)
+        captures = read_captures(config)
+        clips, clip_paths = retarget_captures(config, captures, out)
+        captured = {e: c.sha256 for e, c in captures.items()}
+        check_build_dir(out, resolved, captured)
+        write_clip_cache(captures, clips, out)
         catalogue, paths = prepare_assets(
             args.assets_cache,
             not args.no_assets_build,
             need_backgrounds=config.composite.background.enabled,
             backgrounds=config.backgrounds,
         )
-    except ConfigError as err:
+    except (ConfigError, RetargetInputError, IwerParseError) as err:
         print(f"synthhands build: {err}", file=sys.stderr)
         return 2
     from generator.dataset.splits import restrict
@@ -156,10 +257,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"synthhands build: split {config.split!r}: the asset set holds no {kind} of that split "
                   f"(`backgrounds: full` or more textures)", file=sys.stderr)  # fmt: skip
             return 2
-    return run_build(config, resolved, out, catalogue, paths, part, parts, args)
+    return run_build(config, resolved, out, catalogue, paths, part, parts, args, clip_paths, captured)
 
 
-def run_build(config, resolved, out: Path, catalogue, paths, part, parts, args) -> int:
+def run_build(
+    config, resolved, out: Path, catalogue, paths, part, parts, args, clip_paths=(), captured=None
+) -> int:
     from tqdm import tqdm
 
     from generator.dataset.shards import (
@@ -176,6 +279,7 @@ def run_build(config, resolved, out: Path, catalogue, paths, part, parts, args) 
         out_dir=str(out),
         catalogue=catalogue,
         asset_paths=paths,
+        motion_clips=[list(p) for p in clip_paths],
         # local workers share this machine's cores; cluster tasks use their node's (0 = Blender's default)
         render_threads=max(1, (os.cpu_count() or 1) // args.workers) if args.executor == "local" else 0,
     )
@@ -228,6 +332,7 @@ def run_build(config, resolved, out: Path, catalogue, paths, part, parts, args) 
             "complete": all(n in done for n in names),
             "versions": versions,
             "shards_expected": config.num_shards,
+            **({"captured_motion": captured} if captured else {}),
         },
     )
     finished = completed_shards(out / SHARDS_DIR)

@@ -18,16 +18,63 @@ from generator.compositing.compositor import CompositeConfig
 from generator.config import ConfigError
 from generator.scene.cameras import CAMERA_NAMES
 
+MOTION_SOURCES = ("procedural", "captured", "mix")
+
+
+@dataclass
+class MotionSource:
+    """Where a group's hand motion comes from (docs/motion.md, "Captured motion in builds")."""
+
+    source: str = field(default="procedural", metadata=dict(choices=MOTION_SOURCES))
+    """`procedural` (generator.motion.synthesis), `captured` (every scene cuts a window of one of
+    the `captured` clips) or `mix` (a `captured_share` of the scenes captured, the rest procedural)."""
+    captured: list[str] = field(default_factory=list)
+    """Captured inputs, each one `synthhands motion retarget` reads: a SynthHands folder of
+    `*_joint_pos.txt`, a `.csv`, `.npz` or `.bvh` file, or `iwer` (the three iwer poses of the
+    asset store as one clip; a folder with relaxed/pinch/point.js works too). Relative paths are
+    relative to the current folder, as `--out` is."""
+    captured_share: float | None = field(default=None, metadata=dict(min=0.0, max=1.0))
+    """`mix` only: the share of the group's scenes with captured motion (spread evenly through the
+    group, rounded per scene)."""
+    units: str = field(default="auto", metadata=dict(choices=("auto", "m", "cm", "mm")))
+    """Units of the captured joints; `auto` detects them from the palm's size."""
+    fps: float = field(default=30.0, metadata=dict(min=1.0, max=10_000.0))
+    """Frame rate of captures that do not carry one (BVH files carry theirs); clips are resampled
+    to the build's 30 Hz motion, of which `frame_step` counts frames."""
+    side: str = field(default="left", metadata=dict(choices=("left", "right")))
+    """The hand side of the captures (SynthHands captures are left hands); a scene that renders
+    the other side mirrors its clip."""
+
+    def __post_init__(self):
+        # plain ValueError: from_dict prefixes it with the group's dotted key (groups[1].motion)
+        if self.source == "procedural" and self.captured:
+            raise ValueError("captured: given, but source is 'procedural' (use 'captured' or 'mix')")
+        if self.source != "procedural" and not self.captured:
+            raise ValueError(f"captured: source {self.source!r} needs at least one captured input")
+        if self.source == "mix" and self.captured_share is None:
+            raise ValueError("captured_share: source 'mix' needs the share of captured scenes (0..1)")
+        if self.source != "mix" and self.captured_share is not None:
+            raise ValueError(f"captured_share: only for source 'mix', not {self.source!r}")
+        if len(set(self.captured)) != len(self.captured):
+            raise ValueError(f"captured: listed twice in {self.captured}")
+
+    @property
+    def share(self) -> float:
+        """The share of captured scenes: 0, 1 or the mix's."""
+        return {"procedural": 0.0, "captured": 1.0}.get(self.source, self.captured_share or 0.0)
+
 
 @dataclass
 class SceneGroup:
-    """A group of scenes that share a hand sex and the presence of an object."""
+    """A group of scenes that share a hand sex, the presence of an object and a motion source."""
 
     sex: str = field(default="female", metadata=dict(choices=("female", "male")))
     with_object: bool = False
     """Whether the hand holds (grasps and manipulates) an object."""
     scenes: int = field(default=1, metadata=dict(min=0, max=10_000_000))
     """Number of scenes in this group."""
+    motion: MotionSource = field(default_factory=MotionSource)
+    """The group's motion: procedural (the default), captured or a mix."""
 
 
 @dataclass
@@ -140,6 +187,20 @@ class BuildConfig:
             )
 
     @property
+    def captured_window(self) -> int:
+        """30 Hz motion frames one scene spans: a captured clip must be at least this long."""
+        return (self.frames_per_scene - 1) * self.frame_step + 1
+
+    def group_index(self, scene_index: int) -> tuple[int, int]:
+        """(group number, index of the scene within its group)."""
+        start = 0
+        for g, group in enumerate(self.groups):
+            if scene_index < start + group.scenes:
+                return g, scene_index - start
+            start += group.scenes
+        raise IndexError(f"scene {scene_index} is beyond the build's {self.total_scenes} scenes")
+
+    @property
     def total_scenes(self) -> int:
         return sum(g.scenes for g in self.groups)
 
@@ -153,12 +214,7 @@ class BuildConfig:
 
     def group_of(self, scene_index: int) -> SceneGroup:
         """The group that scene `scene_index` belongs to."""
-        start = 0
-        for group in self.groups:
-            if scene_index < start + group.scenes:
-                return group
-            start += group.scenes
-        raise IndexError(f"scene {scene_index} is beyond the build's {self.total_scenes} scenes")
+        return self.groups[self.group_index(scene_index)[0]]
 
     def shard_scenes(self, shard_index: int) -> range:
         """Scene indices of shard `shard_index`."""

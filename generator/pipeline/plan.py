@@ -37,6 +37,8 @@ class ScenePlan:
     object_family: str | None
     object_params: dict | None
     object_texture_id: str | None
+    motion_source: str = "procedural"
+    """'procedural' or 'captured' (the group's `motion`; for a mix, `uses_captured_motion`)."""
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -90,7 +92,24 @@ def plan_scene(config: BuildConfig, index: int, catalogue: dict[str, list[str]])
         object_family=family,
         object_params=params,
         object_texture_id=texture,
+        motion_source="captured" if uses_captured_motion(config, index) else "procedural",
     )
+
+
+def uses_captured_motion(config: BuildConfig, index: int) -> bool:
+    """Whether scene `index` moves by captured motion. A mix's captured scenes are spread evenly
+    through its group, `share` of them (rounded per scene: scene j of the group is captured when
+    floor((j + 1) s + u) > floor(j s + u)), from an offset u drawn once per group, so the count is
+    exact to one scene and the scenes do not cluster at the group's start."""
+    g, j = config.group_index(index)
+    share = config.groups[g].motion.share
+    if share in (0.0, 1.0):
+        return share == 1.0
+    first = index - j  # the group's first scene: its seed gives the group's offset
+    group_seed = seeds.scene_seed(config.seed, first, config.split)
+    # a child of the MOTION stream (tag 1): the first scene's own motion draws stay independent
+    u = np.random.default_rng(np.random.SeedSequence([group_seed, int(seeds.Stream.MOTION), 1])).uniform()
+    return bool(np.floor((j + 1) * share + u) > np.floor(j * share + u))
 
 
 def camera_extrinsics(config: BuildConfig, plan: ScenePlan, root_world: np.ndarray) -> dict[str, np.ndarray]:

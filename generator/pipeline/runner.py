@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import functools
 import json
 import os
 import shutil
@@ -49,6 +50,9 @@ class BuildContext:
     asset_paths: dict
     """asset id -> file path, for every asset the build may draw."""
     render_threads: int = 0
+    motion_clips: list = field(default_factory=list)
+    """Per group, the retargeted captured clips (paths of their cached NPZ files in the build's
+    `motion/` folder, `generator.motion.captured`); empty lists for procedural groups."""
     render_timeout_s: float = 3600.0
     python: str = field(default_factory=lambda: sys.executable)
 
@@ -79,15 +83,45 @@ GRASP_LEAD_IN = 200
 seconds at physiological speeds, and the rendered frames should show the hand holding it."""
 
 
-def scene_motion(config: BuildConfig, plan: planning.ScenePlan, object_mesh):
+@functools.lru_cache(maxsize=64)
+def _load_clip(path: str):
+    from generator.motion.sequence import load_npz
+
+    return load_npz(path)
+
+
+def captured_scene_motion(config: BuildConfig, plan: planning.ScenePlan, object_mesh, clip_paths):
+    """A captured scene's motion: one window of one of the group's clips (`clip_paths`), every
+    `frame_step`-th frame rendered from its start."""
+    from generator.motion import captured
+
+    motion = captured.scene_motion(
+        seeds.stream(plan.seed, seeds.Stream.MOTION),
+        [_load_clip(str(p)) for p in clip_paths],
+        side=plan.side,
+        frames=config.frames_per_scene,
+        step=config.frame_step,
+        shape_scale=np.asarray(plan.shape_scale),
+        object_mesh=object_mesh,
+        object_family=plan.object_family,
+        object_params=plan.object_params,
+    )
+    return motion, np.arange(config.frames_per_scene) * config.frame_step
+
+
+def scene_motion(config: BuildConfig, plan: planning.ScenePlan, object_mesh, clip_paths=()):
     """The scene's motion (world frame) at 30 Hz and the motion frames that are rendered.
 
-    Free-hand scenes render every `frame_step`-th frame from the start. Object scenes make
-    `GRASP_LEAD_IN` more frames and start rendering where the fingers close on the object, so
-    the rendered frames show closing, holding, manipulating and (for long scenes) releasing.
+    Captured scenes (`plan.motion_source`) cut a window of a captured clip
+    (`captured_scene_motion`). Free-hand scenes render every `frame_step`-th frame from the start.
+    Object scenes make `GRASP_LEAD_IN` more frames and start rendering where the fingers close on
+    the object, so the rendered frames show closing, holding, manipulating and (for long scenes)
+    releasing.
     """
     from generator.motion.synthesis import sample_motion
 
+    if plan.motion_source == "captured":
+        return captured_scene_motion(config, plan, object_mesh, clip_paths)
     span = config.frames_per_scene * config.frame_step
     motion = sample_motion(
         seeds.stream_seed(plan.seed, seeds.Stream.MOTION),
@@ -127,7 +161,8 @@ def make_scene_spec(ctx: BuildContext, config: BuildConfig, plan: planning.Scene
             plan.object_family, plan.object_params, seed=seeds.object_mesh_seed(plan.seed)
         )
         objects.write_obj(mesh, work / "object.obj")
-    motion, frames = scene_motion(config, plan, mesh)
+    clips = ctx.motion_clips[config.group_index(plan.index)[0]] if ctx.motion_clips else ()
+    motion, frames = scene_motion(config, plan, mesh, clips)
     theta = motion.theta[frames]
     joints = handmodel.forward_kinematics(
         theta, motion.bone_lengths, side=plan.side, shape_scale=motion.shape_scale
@@ -230,6 +265,8 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
 
     work = planning.work_dir(Path(ctx.out_dir), plan)
     spec, motion, motion_frames = make_scene_spec(ctx, config, plan, work)
+    if "captured" in motion.metadata:  # which clip, window and mirroring: into the shard's log
+        timing["captured"] = motion.metadata["captured"]
     start = time.perf_counter()
     render_scene(ctx, spec, work)
     timing["render_s"] = time.perf_counter() - start

@@ -107,6 +107,20 @@ def test_refuses_a_folder_made_from_another_config(tmp_path, capsys):
         build.check_build_dir(out, dict(to_dict(cfg), frames_per_scene=7, groups=[]))
 
 
+def test_a_folder_built_before_groups_had_a_motion_source_resumes(tmp_path):
+    """Records written before `groups[].motion` existed hold groups without it: that is the
+    default (procedural) motion, so they resume; a group whose motion differs does not."""
+    out = tmp_path / "data"
+    cfg = to_dict(load_config(CONFIGS / "demo.yaml", BuildConfig))
+    old = dict(cfg, groups=[{k: v for k, v in g.items() if k != "motion"} for g in cfg["groups"]])
+    build.check_build_dir(out, old)
+    build.check_build_dir(out, cfg)
+    captured = json.loads(json.dumps(cfg))
+    captured["groups"][0]["motion"].update(source="captured", captured=["iwer"])
+    with pytest.raises(ConfigError, match=r"differs in: groups\)"):
+        build.check_build_dir(out, captured)
+
+
 def test_train_and_test_splits_share_no_background_texture_or_scene():
     """The held-out split (generator/dataset/splits.py): a test build's backgrounds, textures and
     scene seeds are never a train build's, whatever the build seeds; `all` is unchanged."""
