@@ -353,7 +353,8 @@ def test_export_usd_opens_and_reproduces_the_camera(dataset, tmp_path):
     from pxr import Usd, UsdGeom
 
     out = tmp_path / "scene.usda"
-    assert cli.main(["export-usd", str(dataset), KEY, str(out), "--stride", "4"]) == 0
+    # the skinned hand needs a Blender job and the hand asset: tests/blender/test_export_usd.py
+    assert cli.main(["export-usd", str(dataset), KEY, str(out), "--stride", "4", "--no-hand-mesh"]) == 0
     stage = Usd.Stage.Open(str(out))
     assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z and UsdGeom.GetStageMetersPerUnit(stage) == 1.0
     _, ann = codec.decode_sample(sh.find_sample(dataset, KEY))
@@ -379,7 +380,7 @@ def test_export_usd_object_placeholder_without_mesh_or_params(copy, tmp_path):
 
     _rewrite_one(copy, KEY, lambda images, ann: ann.pop("object_params"))
     out = tmp_path / "scene.usda"
-    assert usd_cli.main([str(copy), KEY, str(out)]) == 0
+    assert usd_cli.main([str(copy), KEY, str(out), "--no-hand-mesh"]) == 0
     stage = Usd.Stage.Open(str(out))
     placeholder = stage.GetPrimAtPath("/World/ObjectPlaceholder")
     assert placeholder.IsValid() and "no mesh" in placeholder.GetDocumentation()
@@ -393,7 +394,7 @@ def test_export_usd_uses_the_object_mesh_when_present(copy, tmp_path):
     (copy / "objects").mkdir()
     trimesh.creation.icosphere(subdivisions=1, radius=0.03).export(copy / "objects" / "ball.obj")
     out = tmp_path / "scene.usda"
-    assert usd_cli.main([str(copy), KEY, str(out)]) == 0
+    assert usd_cli.main([str(copy), KEY, str(out), "--no-hand-mesh"]) == 0
     stage = Usd.Stage.Open(str(out))
     mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Object"))
     assert len(mesh.GetPointsAttr().Get()) == 42 and "ball.obj" in mesh.GetPrim().GetDocumentation()
