@@ -4,8 +4,8 @@
         [--sequence REGEX] [--max-frames N] [--config tracker.yaml] [--set fit.mode=3d]
         [--kind auto|dataset|synthhands|egodexter|bag] [--tips auto|depth|color] [--no-video]
 
-INPUT: a data set of ours, a SynthHands- or EgoDexter-layout folder, or a RealSense .bag (with
-the optional pyrealsense2). Writes per sequence DIR/<sequence>/ (tracker/run.py) and
+INPUT: a data set of ours, a SynthHands- or EgoDexter-layout folder, or a RealSense .bag
+(generator/sensor/realsense_bag.py). Writes per sequence DIR/<sequence>/ (tracker/run.py) and
 DIR/summary.json; prints one line per sequence (errors where the input has ground truth).
 """
 

@@ -1,10 +1,11 @@
-"""RealSense .bag recordings through the optional pyrealsense2 package: depth in mm with the
-colour aligned to it (`rs.align` to the depth stream), the depth stream's own intrinsics.
+"""RealSense .bag recordings as tracker frames: depth in mm with the colour registered to it and
+the depth camera's intrinsics, everything as the file records it (depth scale, both cameras'
+intrinsics, the colour-from-depth extrinsic; `generator.sensor.realsense_bag`).
 
-Not exercised by the test suite (pyrealsense2 is an optional extra, and a .bag needs a device to
-record); a file that pyrealsense2 cannot play, or one that ends early, ends the stream with a
-`RealSenseError` naming the file after the frames read so far (`tracker.sources` turns it into
-a `SourceError`).
+The reader is pyrealsense2's playback where that package loads, else the pure-Python rosbags
+reader of the same topics (tests/quick/test_realsense_bag.py runs both on a written recording).
+A file that cannot be read, or one that ends early, ends the stream with a `RealSenseError`
+naming the file after the frames read so far (`tracker.sources` turns it into a `SourceError`).
 """
 
 from __future__ import annotations
@@ -12,50 +13,22 @@ from __future__ import annotations
 from collections.abc import Iterator
 from pathlib import Path
 
-import cv2
-import numpy as np
-
-from generator.dataset.calibration import Intrinsics
+from generator.sensor.realsense_bag import BagError, open_bag
 from tracker.pipeline import RGBDFrame
 
 
 class RealSenseError(RuntimeError):
-    """A recording pyrealsense2 cannot play, or one that ends early; names the file."""
+    """A recording that cannot be read, or one that ends early; names the file."""
 
 
-def bag_frames(rs, path: Path, timeout_ms: int = 2000) -> Iterator[RGBDFrame]:
-    pipe, cfg = rs.pipeline(), rs.config()
+def bag_frames(path: str | Path, reader: str = "auto") -> Iterator[RGBDFrame]:
+    """The frames of a recording, named `<file stem>/<frame:06d>`; `reader`: auto, pyrealsense2
+    or rosbags (`realsense_bag.READERS`)."""
+    path = Path(path)
     try:
-        cfg.enable_device_from_file(str(path), repeat_playback=False)
-        profile = pipe.start(cfg)
-    except RuntimeError as err:
-        raise RealSenseError(f"{path}: not a readable RealSense recording: {err}") from None
-    try:
-        device = profile.get_device()
-        device.as_playback().set_real_time(False)
-        scale_mm = device.first_depth_sensor().get_depth_scale() * 1000.0
-        align = rs.align(rs.stream.depth)
-        n = 0
-        while True:
-            try:
-                ok, frames = pipe.try_wait_for_frames(timeout_ms)
-            except RuntimeError as err:
-                raise RealSenseError(f"{path}: recording ends early after {n} frames: {err}") from None
-            if not ok:
-                return
-            frames = align.process(frames)
-            d, c = frames.get_depth_frame(), frames.get_color_frame()
-            if not d:
-                continue
-            i = d.profile.as_video_stream_profile().get_intrinsics()
-            depth = np.rint(np.asanyarray(d.get_data()).astype(np.float64) * scale_mm)
-            color = None
-            if c:
-                color = np.asanyarray(c.get_data()).copy()
-                if str(c.profile.format()).endswith("bgr8"):
-                    color = cv2.cvtColor(color, cv2.COLOR_BGR2RGB)
-            intr = Intrinsics(i.fx, i.fy, i.ppx, i.ppy, i.width, i.height)
-            yield RGBDFrame(np.clip(depth, 0, 65535).astype(np.uint16), color, intr, f"{path.stem}/{n:06d}")
-            n += 1
-    finally:
-        pipe.stop()
+        rec = open_bag(path, reader)
+        intr = rec.calibration.depth
+        for f in rec.frames():
+            yield RGBDFrame(f.depth_mm, f.color, intr, f"{path.stem}/{f.index:06d}")
+    except BagError as err:
+        raise RealSenseError(str(err)) from None

@@ -7,7 +7,8 @@
     SynthHands layout    one sequence per {group}/seqNN/camNN, frames in order
     EgoDexter layout     one sequence per Desk, Fruits, Kitchen, Rotunda; ground truth: the
                          annotated fingertips (5, 2) px and (5, 3) m
-    RealSense .bag       through the optional `pyrealsense2` (colour aligned to depth)
+    RealSense .bag       pyrealsense2 playback, else rosbags (`tracker.realsense`; colour
+                         registered to depth, the file's depth scale and calibration)
 
 A frame that cannot be read is yielded with `error` set (the tracker marks it lost), so one broken
 file never ends a sequence.
@@ -156,20 +157,17 @@ def _egodexter_sequences(root: Path) -> list[Sequence]:
 
 
 def _bag_sequences(path: Path) -> list[Sequence]:
-    try:
-        import pyrealsense2 as rs
-    except ImportError:
-        raise SourceError(
-            f"{path}: reading .bag files needs the optional pyrealsense2 package (pip install pyrealsense2)"
-        ) from None
+    from generator.sensor.realsense_bag import BagError, open_bag
     from tracker.realsense import RealSenseError, bag_frames
 
-    if not path.is_file():
-        raise SourceError(f"{path}: not found")
+    try:  # a file that cannot be opened fails here, before any output is written
+        open_bag(path)
+    except BagError as err:
+        raise SourceError(str(err)) from None
 
     def stream():
         try:
-            for f in bag_frames(rs, path):
+            for f in bag_frames(path):
                 yield SequenceFrame(f)
         except RealSenseError as err:
             raise SourceError(str(err)) from None

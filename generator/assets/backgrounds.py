@@ -3,7 +3,8 @@
 A background is a folder with `color.png` (640x480 RGB uint8), `depth.png` (640x480 uint16 mm,
 0 = invalid) and `intrinsics.json` (the SR300 depth camera). The colour is rendered from the depth
 camera's viewpoint, so colour and depth are registered pixel for pixel (the compositor applies the
-sensor's own colour/depth misregistration later).
+sensor's own colour/depth misregistration later). User captures made at other intrinsics are
+re-imaged into the same SR300 depth camera when they are built (`reproject_rgbd`).
 
 Scene layouts are pure data made here (seeded, in the world/body frame: Z up, +Y forward, origin
 between the shoulders) and rendered by `blender_scenes/backgrounds.py` in a subprocess; the EXR it
@@ -27,7 +28,7 @@ import numpy as np
 
 from generator.assets.fetch import AssetError
 from generator.assets.images import write_png
-from generator.dataset.calibration import NATIVE_HEIGHT, NATIVE_WIDTH, SR300_DEPTH
+from generator.dataset.calibration import NATIVE_HEIGHT, NATIVE_WIDTH, SR300_DEPTH, Intrinsics
 from generator.dataset.colorspace import decode_srgb, encode_srgb8
 from generator.render.launcher import BlenderJobError, run_blender_job
 from generator.scene.cameras import look_at
@@ -400,6 +401,38 @@ def write_background(
     (folder / "intrinsics.json").write_text(json.dumps(intrinsics, sort_keys=True) + "\n")
     if extra is not None:
         (folder / "layout.json").write_text(json.dumps(extra, sort_keys=True) + "\n")
+
+
+def reproject_rgbd(
+    color: np.ndarray, depth_mm: np.ndarray, src: Intrinsics, dst: Intrinsics = SR300_DEPTH
+) -> tuple[np.ndarray, np.ndarray]:
+    """An RGB-D frame of camera `src` as camera `dst` at the same centre sees the scene.
+
+    color: (h, w, 3) uint8 registered to depth_mm: (h, w) uint16 mm (0 invalid), both at src's
+    size; returns (H, W, 3) uint8 and (H, W) uint16 mm at dst's size.
+
+    As 3D points: the dst pixel (u', v') looks along the ray (x/z, y/z) = ((u' - c'x) / f'x,
+    (v' - c'y) / f'y), and the point it sees is the one src sees along the same ray, at src pixel
+    (fx x/z + cx, fy y/z + cy). The cameras share the centre and the optical axis (a capture is
+    re-imaged, not moved), so that point's z-depth is the same number in both; it is carried
+    unchanged. Sampling the src image along dst's rays, rather than splatting src's points into
+    dst, leaves no holes where dst is the finer camera. Depth is sampled nearest (a mix of two
+    surfaces across an edge is a depth neither has), colour bilinearly; dst pixels outside
+    src's view get depth 0 and black.
+    """
+    import cv2
+
+    u = (np.arange(dst.width, dtype=np.float64) - dst.cx) / dst.fx * src.fx + src.cx
+    v = (np.arange(dst.height, dtype=np.float64) - dst.cy) / dst.fy * src.fy + src.cy
+    mx = np.broadcast_to(u[None, :], (dst.height, dst.width)).astype(np.float32)
+    my = np.broadcast_to(v[:, None], (dst.height, dst.width)).astype(np.float32)
+    # nearest rounds to the closest src pixel centre: src pixels sit at integer coordinates
+    depth = cv2.remap(depth_mm, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    colour = cv2.remap(color, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    outside = (mx < -0.5) | (mx > src.width - 0.5) | (my < -0.5) | (my > src.height - 0.5)
+    depth[outside] = 0
+    colour[outside] = 0
+    return colour, depth
 
 
 def build_bank(store, entries, batch: int = 8):

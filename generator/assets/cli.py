@@ -46,11 +46,23 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--complete", action="store_true", help="an asset that is not built is an error too")
     ls = sub.add_parser("list", help="list the assets and whether they are built")
     ls.add_argument("--kind", action="append", choices=KINDS)
-    bag = sub.add_parser("import-bag", help="RealSense .bag -> a capture folder (needs pyrealsense2)")
+    bag = sub.add_parser(
+        "import-bag", help="RealSense .bag -> a capture folder (extra sensors: pyrealsense2 or rosbags)"
+    )
     bag.add_argument("bag", type=Path)
-    bag.add_argument("out", type=Path, help="folder for NAME_color.png, NAME_depth.png, intrinsics.json")
+    bag.add_argument(
+        "out",
+        type=Path,
+        help="new folder for NAME_color.png, NAME_depth.png, intrinsics.json, recording.json",
+    )
     bag.add_argument("--every", type=int, default=30, help="keep every Nth frame")
     bag.add_argument("--limit", type=int, default=1000, help="at most this many pairs")
+    bag.add_argument(
+        "--reader",
+        choices=("auto", "pyrealsense2", "rosbags"),
+        default="auto",
+        help="how to read the file (auto: pyrealsense2 where it loads, else rosbags)",
+    )
     p = sub.add_parser("preview", help="contact sheet of hands, skins, objects, textures and backgrounds")
     p.add_argument("out", type=Path)
     p.add_argument("--no-render", action="store_true", help="skip the Blender hand render (faster)")
@@ -71,7 +83,7 @@ def main(argv: list[str]) -> int:
 
             if args.every < 1 or args.limit < 1:
                 raise ValueError("--every and --limit must be >= 1")
-            n = import_bag(args.bag, args.out, every=args.every, limit=args.limit)
+            n = import_bag(args.bag, args.out, every=args.every, limit=args.limit, reader=args.reader)
             print(f"wrote {n} colour/depth pairs to {args.out}; add it to user_folders (kind: background)")
             return 0
         from generator.assets.store import AssetStore

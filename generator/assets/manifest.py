@@ -155,7 +155,8 @@ class UserFolder:
     kind: str = field(metadata=dict(choices=("texture", "background")))
     path: str
     """texture: a folder of images (png, jpg); background: a folder of `*_color.png` +
-    `*_depth.png` (uint16 mm) pairs and one `intrinsics.json`, or RealSense `.bag` files."""
+    `*_depth.png` (uint16 mm) pairs and one `intrinsics.json` (`synthhands assets import-bag`
+    writes one from a RealSense `.bag`)."""
     prefix: str = "user"
     """Name prefix of the expanded ids, e.g. texture/user-<stem>."""
     licence: str = "user-supplied"

@@ -8,15 +8,23 @@ In the manifest::
 
 A capture folder holds pairs `NAME_color.png` (RGB, registered to depth) and `NAME_depth.png`
 (uint16 millimetres, 0 = invalid) and one `intrinsics.json` of the depth camera
-({"fx", "fy", "cx", "cy", "width", "height"}). `synthhands assets import-bag` writes such a folder
-from a RealSense recording (needs the optional `pyrealsense2`, extra `sensors`).
+({"fx", "fy", "cx", "cy", "width", "height"}). Building a pair re-images it into the SR300 depth
+camera at 640x480, the camera every background of the bank is in (`backgrounds.reproject_rgbd`:
+a capture made at other intrinsics lands at the pixels and depths the SR300 would see).
+`synthhands assets import-bag` writes such a folder from a RealSense recording, with the depth
+scale and calibration the file holds (extra `sensors`: pyrealsense2, else rosbags;
+`generator.sensor.realsense_bag`), plus `recording.json` (that calibration).
 Hashes of user assets are recorded in the cache when they are built (`pin: build`).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import re
+import shutil
+import tempfile
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -92,9 +100,11 @@ def read_intrinsics(path: Path) -> dict:
 
 
 def build_user_background(entry: Entry, folder: Path) -> None:
-    """Copy one capture pair into the background format (colour RGB uint8, depth uint16 mm)."""
-    from generator.assets.backgrounds import write_background
+    """One capture pair -> a background (colour RGB uint8, depth uint16 mm) in the SR300 depth
+    camera at 640x480, whatever camera the capture was made with."""
+    from generator.assets.backgrounds import reproject_rgbd, write_background
     from generator.assets.images import read_png
+    from generator.dataset.calibration import SR300_DEPTH, Intrinsics
 
     root = Path(entry.source.path)
     name = entry.source.params["pair"]
@@ -112,7 +122,11 @@ def build_user_background(entry: Entry, folder: Path) -> None:
             f"{entry.id}: colour {colour.shape[:2]}, depth {depth.shape} and intrinsics "
             f"{intr['width']}x{intr['height']} disagree"
         )
-    write_background(folder, colour.astype(np.uint8), depth, intr)
+    src = Intrinsics.from_dict(intr, str(root / "intrinsics.json"))
+    colour = np.ascontiguousarray(colour[..., :3]).astype(np.uint8)
+    if src != SR300_DEPTH:
+        colour, depth = reproject_rgbd(colour, depth, src, SR300_DEPTH)
+    write_background(folder, colour, depth, SR300_DEPTH.to_dict())
 
 
 def build_user_texture(entry: Entry, dest: Path) -> None:
@@ -122,58 +136,69 @@ def build_user_texture(entry: Entry, dest: Path) -> None:
     write_png(dest, load_user_texture(entry.source.path))
 
 
-def import_bag(bag: str | Path, out: str | Path, every: int = 30, limit: int = 1000) -> int:
-    """RealSense .bag -> capture folder (colour aligned to depth, depth in mm); returns pairs written."""
-    try:
-        import pyrealsense2 as rs
-    except ImportError:
-        raise AssetError("reading .bag files needs pyrealsense2: pip install 'synthhands[sensors]'") from None
-    from generator.assets.images import write_png
+def import_bag(
+    bag: str | Path, out: str | Path, every: int = 30, limit: int = 1000, reader: str = "auto"
+) -> int:
+    """RealSense .bag -> capture folder `out`; returns the pairs written.
+
+    Every `every`-th depth frame that has colour, at most `limit`: `NNNNNN_color.png` (registered
+    to depth), `NNNNNN_depth.png` (mm, through the file's depth scale), `intrinsics.json` (the
+    file's depth camera) and `recording.json` (the file's calibration and reader). The folder is
+    written under a temporary name and renamed when complete: a recording that cannot be read,
+    or one that breaks off, leaves nothing in `out` (which must not exist or be empty)."""
+    from generator.sensor.realsense_bag import BagError, open_bag
 
     bag, out = Path(bag), Path(out)
-    if not bag.is_file():
-        raise AssetError(f"{bag}: not found")
-    out.mkdir(parents=True, exist_ok=True)
-    pipe, cfg = rs.pipeline(), rs.config()
-    rs.config.enable_device_from_file(cfg, str(bag), repeat_playback=False)
-    profile = pipe.start(cfg)
-    profile.get_device().as_playback().set_real_time(False)
-    scale_mm = profile.get_device().first_depth_sensor().get_depth_scale() * 1000.0
-    align = rs.align(rs.stream.depth)  # colour resampled into the depth camera
-    n = k = 0
-    intr = None
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise AssetError(f"{out}: exists and is not an empty folder (import-bag writes a new capture folder)")
     try:
-        while n < limit:
-            ok, frames = pipe.try_wait_for_frames(2000)
-            if not ok:
-                break
-            k += 1
-            if (k - 1) % every:
-                continue
-            frames = align.process(frames)
-            d, c = frames.get_depth_frame(), frames.get_color_frame()
-            if not d or not c:
-                continue
-            if intr is None:
-                i = d.profile.as_video_stream_profile().intrinsics
-                intr = {
-                    "fx": i.fx,
-                    "fy": i.fy,
-                    "cx": i.ppx,
-                    "cy": i.ppy,
-                    "width": i.width,
-                    "height": i.height,
-                }
-            depth = np.round(np.asanyarray(d.get_data()).astype(np.float64) * scale_mm)
-            colour = np.asanyarray(c.get_data())
-            if colour.ndim == 3 and c.profile.format() == rs.format.bgr8:
-                colour = colour[..., ::-1]
-            write_png(out / f"{n:06d}_color.png", np.ascontiguousarray(colour[..., :3]).astype(np.uint8))
-            write_png(out / f"{n:06d}_depth.png", np.clip(depth, 0, 65535).astype(np.uint16))
-            n += 1
+        rec = open_bag(bag, reader)
+    except BagError as err:
+        raise AssetError(str(err)) from None
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part"))
+    try:
+        n = _write_pairs(rec, tmp, every, limit)
+        _write_recording_info(rec, tmp, n)
+        if out.exists():
+            out.rmdir()
+        os.replace(tmp, out)
+    except BagError as err:
+        raise AssetError(str(err)) from None
     finally:
-        pipe.stop()
-    if intr is None:
-        raise AssetError(f"{bag}: no depth+colour frames found")
-    (out / "intrinsics.json").write_text(json.dumps(intr, sort_keys=True) + "\n")
+        if tmp.exists():
+            shutil.rmtree(tmp)
     return n
+
+
+def _write_pairs(rec, folder: Path, every: int, limit: int) -> int:
+    from generator.assets.images import write_png
+
+    n = 0
+    with closing(rec.frames()) as frames:  # closed at once: pyrealsense2 stops its pipeline
+        for f in frames:
+            if f.index % every or f.color is None:
+                continue
+            write_png(folder / f"{n:06d}_color.png", f.color)
+            write_png(folder / f"{n:06d}_depth.png", f.depth_mm)
+            n += 1
+            if n >= limit:
+                break
+    if n == 0:
+        raise AssetError(f"{rec.path}: no depth frame with colour in the recording")
+    return n
+
+
+def _write_recording_info(rec, folder: Path, n: int) -> None:
+    cal = rec.calibration
+    (folder / "intrinsics.json").write_text(json.dumps(cal.depth.to_dict(), sort_keys=True) + "\n")
+    info = {
+        "source": str(rec.path.resolve()),
+        "reader": rec.reader,
+        "pairs": n,
+        "depth_scale_m": cal.depth_scale,
+        "depth": cal.depth.to_dict(),
+        "color": cal.color.to_dict() if cal.color is not None else None,
+        "color_from_depth": np.asarray(cal.color_from_depth).tolist(),
+    }
+    (folder / "recording.json").write_text(json.dumps(info, indent=1, sort_keys=True) + "\n")

@@ -1,4 +1,5 @@
-"""SR300 sensor simulation: the depth model (`sr300`), the colour camera and registration (`color`).
+"""SR300 sensor simulation: the depth model (`sr300`), the colour camera and registration (`color`);
+and recordings of real RealSense sensors (`realsense_bag`: .bag files, imported on use).
 
 The calibration it simulates (intrinsics, extrinsic, depth range) is part of the data contract:
 `generator.dataset.calibration`.

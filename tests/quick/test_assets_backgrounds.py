@@ -91,7 +91,8 @@ def test_user_capture_folder_builds_and_verifies(tmp_path):
     assert store.ids("texture") == ["texture/user-brick-wall"]
     store.build(store.ids("background") + store.ids("texture"))
     colour, depth, intr = load_background(store.path("background/lab-f1"))
-    assert colour.shape == (48, 64, 3) and depth.dtype == np.uint16 and intr["fx"] == 47.5
+    # re-imaged into the SR300 depth camera at 640x480 (backgrounds.reproject_rgbd)
+    assert colour.shape == (480, 640, 3) and depth.dtype == np.uint16 and intr["fx"] == 475.62
     assert store.verify(store.ids("background") + store.ids("texture")) == []
     (store.location("background/lab-f0") / "depth.png").write_bytes(b"broken")
     assert "mismatch" in store.verify(["background/lab-f0"])[0]
@@ -120,18 +121,6 @@ def test_default_bank_sizes(tmp_path):
         AssetStore(tmp_path, m, backgrounds="huge")
     e = AssetStore(tmp_path, m).entry("background/desk-000")
     assert e.pin == "build" and e.sha256 is None
-
-
-def test_bag_import_without_pyrealsense(tmp_path):
-    try:
-        import pyrealsense2  # noqa: F401
-    except ImportError:
-        from generator.assets.user import import_bag
-
-        with pytest.raises(AssetError, match="pyrealsense2"):
-            import_bag(tmp_path / "x.bag", tmp_path / "out")
-    else:
-        pytest.skip("pyrealsense2 installed: the missing-package message cannot be checked")
 
 
 def test_unrecorded_asset_is_rebuilt(tmp_path):
