@@ -277,7 +277,7 @@ assets:
     seed: 0
   licence: CC0-1.0
   attribution: SynthHands toolkit (procedural, generated on the user's machine)
-  sha256: 5f69d2c29f7a8e0fb93470cbb86cecabda165eaec2c312a26686b2e11764d8ab
+  sha256: ac80c2e6975aaf841b8036fb31eb63db81f9e2664c4d75feb100d708de1ddf59
 - id: object/mug
   kind: object
   source:
@@ -288,7 +288,7 @@ assets:
     seed: 1
   licence: CC0-1.0
   attribution: SynthHands toolkit (procedural, generated on the user's machine)
-  sha256: 48c13544c0cfa27eb65f8686315fc562a862b5009b3638bd105b71a0aaa796e1
+  sha256: 846d837f83396f0d5c0e682880b87486793e61b30ce5a8271d79c7aa62e81496
 - id: object/ball
   kind: object
   source:
@@ -299,7 +299,7 @@ assets:
     seed: 2
   licence: CC0-1.0
   attribution: SynthHands toolkit (procedural, generated on the user's machine)
-  sha256: e251f401e584cd52431f99a0de18c80a8ce0f8f6fdeaa64b76801c8221fc5012
+  sha256: 87e16be2411e0c61583c9e705475737c3c61c0c944a3972da927f04412fc27af
 - id: object/box
   kind: object
   source:
@@ -310,7 +310,7 @@ assets:
     seed: 3
   licence: CC0-1.0
   attribution: SynthHands toolkit (procedural, generated on the user's machine)
-  sha256: 327867b8f8a26dd61068283a113685a859ef303ba07cf5f77d8fae9072ea1461
+  sha256: 87557c758ae1bf1137b4937416bb07795da27aa215b0b5e7a43c9ac8819f470e
 - id: object/knife
   kind: object
   source:
@@ -321,7 +321,7 @@ assets:
     seed: 4
   licence: CC0-1.0
   attribution: SynthHands toolkit (procedural, generated on the user's machine)
-  sha256: 5abc1a40a18e327a0e7833ee831f3bf167ca2fbc6fabdd91403c2da309d5683e
+  sha256: f2084597bcec975e25ad36cfac48f48354cd31cb24715e62008e583f63dd21a7
 - id: object/sponge
   kind: object
   source:
@@ -332,7 +332,7 @@ assets:
     seed: 5
   licence: CC0-1.0
   attribution: SynthHands toolkit (procedural, generated on the user's machine)
-  sha256: 57acddcb407f038434c335d829f2ae3de4869d33061df75d0bea9c09cde80886
+  sha256: 4029b82a6c88dafa765b42ab5c14d4eb7af44071e84b74b091d0243f33ba9979
 - id: object/can
   kind: object
   source:
@@ -343,7 +343,7 @@ assets:
     seed: 6
   licence: CC0-1.0
   attribution: SynthHands toolkit (procedural, generated on the user's machine)
-  sha256: 95b010d788638d2868df23b8b558dd5cdab1f6ddbe7ca4d902a19557b119da85
+  sha256: 89cc021e8e1e2f3634e2f42f4c1887126fd6bd00b8b7e090055ec546b0480bae
 - id: texture/noise-000
   kind: texture
   source:

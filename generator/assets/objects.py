@@ -247,6 +247,13 @@ def corner_uv(mesh: trimesh.Trimesh, family: str, radius: float | None = None) -
 # ---- files ------------------------------------------------------------------------------------
 
 
+def _fixed(values, digits: int) -> str:
+    """Numbers at `digits` decimals, with no "-0.000": a value that rounds to zero has a sign that
+    the last bit of the arithmetic decides, and that differs between CPUs (SIMD code paths), which
+    would change the bytes that the manifest pins."""
+    return " ".join(f"{round(float(v), digits) + 0.0:.{digits}f}" for v in values)
+
+
 def write_obj(mesh: trimesh.Trimesh, path: str | Path) -> None:
     """Deterministic OBJ (v, vt, vn, f v/vt/vn) with fixed float formatting.
 
@@ -256,16 +263,16 @@ def write_obj(mesh: trimesh.Trimesh, path: str | Path) -> None:
     """
     corner = mesh.metadata.get("corner_uv")
     lines = ["# SynthHands toolkit procedural object, metres, origin at the centre of mass"]
-    lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in mesh.vertices]
-    lines += [f"vn {x:.5f} {y:.5f} {z:.5f}" for x, y, z in mesh.vertex_normals]
+    lines += ["v " + _fixed(p, 6) for p in mesh.vertices]
+    lines += ["vn " + _fixed(n, 5) for n in mesh.vertex_normals]
     if corner is not None and np.shape(corner) == (len(mesh.faces), 3, 2):
-        lines += [f"vt {a:.6f} {b:.6f}" for a, b in np.asarray(corner).reshape(-1, 2)]
+        lines += ["vt " + _fixed(t, 6) for t in np.asarray(corner).reshape(-1, 2)]
         lines += [
             "f " + " ".join(f"{i + 1}/{3 * k + c + 1}/{i + 1}" for c, i in enumerate(f))
             for k, f in enumerate(mesh.faces)
         ]
     else:
-        lines += [f"vt {a:.6f} {b:.6f}" for a, b in np.asarray(mesh.visual.uv)]
+        lines += ["vt " + _fixed(t, 6) for t in np.asarray(mesh.visual.uv)]
         lines += ["f " + " ".join(f"{i + 1}/{i + 1}/{i + 1}" for i in f) for f in mesh.faces]
     Path(path).write_text("\n".join(lines) + "\n")
 

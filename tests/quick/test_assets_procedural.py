@@ -88,6 +88,19 @@ def test_manifest_pins_match_regeneration(tmp_path):
 
 
 @pytest.mark.parametrize("family", OBJECT_FAMILIES)
+def test_object_bytes_do_not_depend_on_the_last_bits(family, tmp_path):
+    """Another CPU's arithmetic differs in the last bits (a sign of a value near zero, above all);
+    the OBJ that the manifest pins must not."""
+    mesh = make_object(family, seed=0)
+    shaken = mesh.copy()
+    noise = np.random.default_rng(0).normal(scale=1e-13, size=mesh.vertices.shape)
+    shaken.vertices = mesh.vertices + noise  # normals are recomputed from the shaken vertices
+    write_obj(mesh, tmp_path / "a.obj")
+    write_obj(shaken, tmp_path / "b.obj")
+    assert (tmp_path / "a.obj").read_bytes() == (tmp_path / "b.obj").read_bytes()
+
+
+@pytest.mark.parametrize("family", OBJECT_FAMILIES)
 def test_objects_watertight_with_uvs(family):
     for seed in range(3):
         mesh = make_object(family, seed=seed)
