@@ -1,29 +1,44 @@
 """Composites per second on one core: render layers -> SR300 RGB-D sample with full augmentation.
 
-One set of synthetic render layers (the numpy capsule hand holding a sphere in front of a wall,
-`generator.compositing.synthetic`) is composited with a procedural bank (textures, skins, rendered
-RGB-D backgrounds with exact depth, like the asset bank's) at 320x240 and 640x480: object
-re-texturing, skin swap, background with offset and z-test, the SR300 depth model (shadow,
-noise, edges, dropout), the colour camera (exposure, white balance, blur, warped colour view,
-noise) and the colormap. Each sample has its own seed, as in a data loader; the layers are
-validated once, as a loader that composites one render many times does (that time is reported
-on its own). OpenCV and BLAS are held to one thread. Reported: the best of several rounds
-(composites/s, wall clock, so that other load on the machine inflates it least), the CPU-time
-rate, each stage's share of the time, and the rate without the colour camera's own view
-(`color.color_view: false`, what a training loader that only reads `color_on_depth` uses) and
-with captured backgrounds (real sensor data: only the render goes through the depth model).
+Two figures, both printed by a plain run, with the targets (>= 200/s at 320x240, >= 50/s at
+640x480, one core: OpenCV, BLAS and numba held to one thread):
+
+- production (`composite_production_*`), what a build's worker does per (frame, camera) with
+  `configs/synthhands.yaml` (`composites_per_render: 1`): one real Blender render of the demo
+  scene (hand gripping a can, head_centre camera, standard preset, the colour camera rendered
+  too), rendered once into ~/.cache/synthhands/bench_composite; the bank of the whole asset
+  catalogue (`synthhands assets build`: 155 textures, 12 skins, 20 backgrounds), as
+  `runner.make_bank` makes it; each sample validates both views afresh (so the per-render caches
+  on `Layers` start empty and are charged to its one composite), composites with the rendered
+  colour view and reads the labels off the final pixels (`with_pixel_labels`). Every sample
+  draws its own seed, so it meets a new texture and background almost every time. Not counted,
+  printed apart: EXR decoding and PNG encoding (the render reader's and the shard writer's), the
+  decoding of the catalogue into the worker's asset cache (once per process), numba's compile
+  (once per machine: `cache=True`). Both compositor paths are timed, interleaved round by round:
+  the compiled kernels (`generator.compositing._kernel`) and the numpy reference.
+- today's figure (`composite_<size>_*`, kept for comparison with earlier runs): one set of
+  synthetic render layers (the numpy capsule hand holding a sphere in front of a wall,
+  `generator.compositing.synthetic`) composited many times with a procedural bank of 8 textures,
+  6 skins and 4 rendered backgrounds (all in the cache), layers validated once, the colour view
+  warped: object re-texturing, skin swap, background with offset and z-test, the SR300 depth
+  model, the colour camera and the colormap; also with `color.color_view: false` and with
+  captured backgrounds.
+
+Reported: the best of several rounds (composites/s, wall clock, so that other load on the machine
+inflates it least), the CPU-time rate, stage shares (today's figure).
 Prints `FIGURE name value unit` lines for make bench.
 
-`--against REV` measures this tree and git revision REV (exported to a temporary folder) in ONE
-run: two worker processes, one per code tree, take turns on the same composites (full pipeline,
-rendered backgrounds), so that machine load hits both alike; it prints both rates and the ratio.
+`--against REV` measures this tree (kernels and numpy path) and git revision REV (exported to a
+temporary folder) in ONE run: three worker processes take turns on the same samples, so that
+machine load hits all alike; it prints the rates and the ratios. With `--production` it does so
+on the production figure, else on today's; `--production` alone prints only the production figure.
 """
 
 from __future__ import annotations
 
 import os
 
-for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ[var] = "1"  # one core, before numpy loads
 
 import argparse  # noqa: E402
@@ -37,6 +52,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--worker":
     sys.path.insert(0, sys.argv[2])  # the code tree this worker measures, before generator loads
 
 import cv2  # noqa: E402
+import numpy as np  # noqa: E402
 
 try:  # this tree's layout
     from generator.compositing.bank import AugmentationBank
@@ -53,6 +69,150 @@ except ImportError:  # a revision of `--against` from before generator/dataset (
 from generator.compositing.synthetic import hand_object_layers, write_bank  # noqa: E402
 
 TARGETS = {(320, 240): 200.0, (640, 480): 50.0}
+CACHE = Path.home() / ".cache" / "synthhands" / "bench_composite"
+"""Where the real render fixture is kept (one render per size, made once)."""
+
+
+def real_render(w: int, h: int, cache: Path = CACHE) -> tuple[Path, Path]:
+    """(depth-camera EXR, colour-camera EXR) of one real Blender render of the demo scene (hand
+    gripping a can, head_centre camera, standard preset, `render.color_camera`) at w x h, as a
+    production build renders it; rendered once into `cache` (a minute or two on 2 cores)."""
+    folder = cache / f"{w}x{h}"
+    depth, color = folder / "render" / "head_centre" / "000000.exr", None
+    color = depth.with_name("000000_color.exr")
+    if depth.is_file() and color.is_file():
+        return depth, color
+    from generator.render.demo import demo_spec
+    from generator.render.launcher import run_render_job
+    from generator.scene.spec import save_spec
+
+    folder.mkdir(parents=True, exist_ok=True)
+    spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard",
+                     camera_names=("head_centre",), color_camera=True)  # fmt: skip
+    run_render_job(save_spec(spec, folder / "spec.json"))
+    found = sorted(Path(spec.output).rglob("*.exr"))
+    if not (depth.is_file() and color.is_file()):
+        raise SystemExit(f"the render job wrote {[str(f) for f in found]}, not {depth} and {color}")
+    return depth, color
+
+
+ASSETS = Path.home() / ".cache" / "synthhands" / "assets"
+
+
+def catalogue_bank(assets: Path = ASSETS) -> AugmentationBank:
+    """The bank a production build makes (`generator.pipeline.runner.make_bank`): every texture,
+    skin and background of the asset store (`synthhands assets build` when it is missing)."""
+    if not (assets / "texture").is_dir():
+        subprocess.run([str(Path(sys.executable).with_name("synthhands")), "assets", "build"], check=True)
+    return AugmentationBank.from_folders(
+        textures=assets / "texture", skins=assets / "skin", backgrounds=assets / "background"
+    )
+
+
+class ProductionRender:
+    """One real render as a build's worker meets it: the decoded EXRs of both cameras, the rig and
+    the render's annotation (the labels are then read off each composite)."""
+
+    def __init__(self, w: int, h: int):
+        from generator.pipeline.annotate import camera_rig, sample_annotation
+        from generator.render.exr import read_layers
+        from generator.scene.spec import load_spec
+
+        depth_exr, color_exr = real_render(w, h)
+        t0 = time.perf_counter()
+        self.raw = read_layers(depth_exr)
+        self.raw_color = read_layers(color_exr)
+        self.read_s = (time.perf_counter() - t0) / 2
+        spec = load_spec(depth_exr.parents[2] / "spec.json")
+        cam = spec.cameras[0]
+        self.rig = camera_rig(spec, cam)
+        self.base = sample_annotation(
+            spec, 0, cam.name, validate_layers(self.raw), key="bench", seed=0, sex="male"
+        )
+
+    def sample(self, seed: int, bank: AugmentationBank, config=None, timings: dict | None = None) -> dict:
+        """What `runner.scene_samples` does per render with composites_per_render = 1: validate
+        both views (fresh per-render caches), composite, read the labels off the final pixels.
+        timings: a dict that collects seconds per stage (the compositor's, plus `validate` and
+        `labels`)."""
+        from generator.pipeline.annotate import with_pixel_labels
+
+        t0 = time.perf_counter()
+        layers = validate_layers(dict(self.raw))  # a new `Layers`: its per-render caches start empty
+        color_layers = validate_layers(dict(self.raw_color))
+        render_hand = layers["mask_hand"] & (layers["depth"] > 0)
+        t1 = time.perf_counter()
+        out = composite(
+            layers,
+            seed=seed,
+            bank=bank,
+            config=config,
+            rig=self.rig,
+            color_layers=color_layers,
+            timings=timings,
+        )
+        t2 = time.perf_counter()
+        out["annotation"] = with_pixel_labels(self.base, out, render_hand, seed=seed)
+        if timings is not None:
+            timings["validate"] = timings.get("validate", 0.0) + t1 - t0
+            timings["labels"] = timings.get("labels", 0.0) + time.perf_counter() - t2
+        return out
+
+
+def bench_production(w: int, h: int, bank: AugmentationBank, n: int, rounds: int, warm: int) -> dict:
+    """Seconds per production sample (one composite per render, the catalogue bank), wall and CPU,
+    best of `rounds` rounds of `n`, per compositor path (compiled kernels, numpy reference),
+    interleaved round by round in this process so that machine load hits both alike. `warm`
+    samples first (numba load, the bank's cache filled as a long-running worker's is); PNG
+    encoding is not counted (timed apart, it is the shard writer's)."""
+    from generator.compositing._kernel import ENV
+    from generator.dataset.codec import encode_png
+
+    render = ProductionRender(w, h)
+    for s in range(warm):
+        render.sample(10_000_000 + s, bank)
+    best = {k: [float("inf"), float("inf")] for k in ("numba", "numpy")}
+    for r in range(rounds):
+        for kernel in best:
+            os.environ[ENV] = kernel
+            t0, c0 = time.perf_counter(), time.process_time()
+            for s in range(n):
+                out = render.sample(1000 * r + s, bank)
+            wall, cpu = (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
+            best[kernel] = [min(best[kernel][0], wall), min(best[kernel][1], cpu)]
+    shares = {}
+    for kernel in best:  # stage shares, one more round per path (timing each stage costs a little)
+        os.environ[ENV] = kernel
+        timings: dict = {}
+        for s in range(n):
+            render.sample(5000 + s, bank, timings=timings)
+        total = sum(timings.values())
+        shares[kernel] = {k: v / total for k, v in timings.items()}
+    os.environ.pop(ENV)
+    t0 = time.perf_counter()
+    for name in ("color", "color_on_depth", "depth", "mask"):
+        encode_png(out[name])
+    png = time.perf_counter() - t0
+    return dict(best=best, shares=shares, read=render.read_s, png=png)
+
+
+def fill_time(bank: AugmentationBank, w: int, h: int) -> tuple[float, int]:
+    """(seconds, bytes) to decode and prepare the whole catalogue once for w x h (a new worker's
+    first draws) and what the cache then holds."""
+    from generator.compositing.bank import clear_cache
+    from generator.dataset.calibration import NATIVE_WIDTH, Rig
+
+    clear_cache()  # the process's asset cache, shared by its banks: cold, as in a new worker
+    cold = AugmentationBank(bank.textures, bank.skins, bank.backgrounds)
+    intr = Rig.sr300(w, h).depth
+    t0 = time.perf_counter()
+    for i in range(len(cold.textures)):
+        cold.texture(i)
+    for i in range(len(cold.skins)):
+        cold.skin_mean(i)
+    for i in range(len(cold.backgrounds)):
+        _ = cold.background(i, intr, int(np.ceil(100 * w / NATIVE_WIDTH))).edge_clean_color  # derived
+    return time.perf_counter() - t0, cold.cache_bytes()
 
 
 def bench_size(w: int, h: int, bank: AugmentationBank, n: int, rounds: int, config=None) -> dict:
@@ -82,47 +242,61 @@ def bench_size(w: int, h: int, bank: AugmentationBank, n: int, rounds: int, conf
     return dict(wall=best_wall, cpu=best_cpu, chroma=chroma, validate=validate, shares=shares)
 
 
-def worker(tree: str) -> None:
-    """Serve `W H N` requests on stdin: composite N samples, print wall and CPU seconds each."""
+def worker(tree: str, mode: str) -> None:
+    """Serve `W H N` requests on stdin: N samples, print wall and CPU seconds each. mode
+    `synthetic`: today's figure (one synthetic render composited many times, a small bank);
+    `production`: one composite per real render from the catalogue bank (`ProductionRender`)."""
     import generator
 
     if not Path(generator.__file__).resolve().is_relative_to(Path(tree).resolve()):
         raise SystemExit(f"worker for {tree} imported generator from {generator.__file__}")
     cv2.setNumThreads(1)
     with tempfile.TemporaryDirectory() as tmp:
-        folders = write_bank(tmp + "/rendered", seed=0, textures=8, skins=6, backgrounds=4, captured=False)
-        bank = AugmentationBank.from_folders(**folders)
-        layers = {size: validate_layers(hand_object_layers(*size)) for size in TARGETS}
-        for lay in layers.values():
-            for s in range(8):
-                composite(lay, seed=s, bank=bank)
+        if mode == "production":
+            bank = catalogue_bank()
+            renders = {size: ProductionRender(*size) for size in TARGETS}
+            step = {size: (lambda s, r=r: r.sample(s, bank)) for size, r in renders.items()}
+            warm = 160  # a worker past its first shard has decoded most of the catalogue
+        else:
+            folders = write_bank(
+                tmp + "/rendered", seed=0, textures=8, skins=6, backgrounds=4, captured=False
+            )
+            bank = AugmentationBank.from_folders(**folders)
+            layers = {size: validate_layers(hand_object_layers(*size)) for size in TARGETS}
+            step = {size: (lambda s, L=L: composite(L, seed=s, bank=bank)) for size, L in layers.items()}
+            warm = 8
+        for f in step.values():
+            for s in range(warm):
+                f(10_000_000 + s)
         print("ready", flush=True)
         for line in sys.stdin:
             w, h, n = (int(x) for x in line.split())
             t0, c0 = time.perf_counter(), time.process_time()
             for s in range(n):
-                composite(layers[(w, h)], seed=1000 + s, bank=bank)
+                step[(w, h)](1000 + s)
             print((time.perf_counter() - t0) / n, (time.process_time() - c0) / n, flush=True)
 
 
-def against(rev: str, rounds: int) -> None:
-    """This tree against git revision `rev`, interleaved round by round (best of `rounds`)."""
+def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
+    """This tree (compiled kernels, and the numpy reference path) against git revision `rev`,
+    interleaved round by round (best of `rounds`), in `mode` (see `worker`)."""
     root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:
         archive = subprocess.run(
             ["git", "archive", rev, "generator", "handmodel"], cwd=root, capture_output=True, check=True
         ).stdout
         subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-        trees = {"this tree": str(root), rev: tmp}
+        trees = {"numba": (str(root), "numba"), "numpy": (str(root), "numpy"), rev: (tmp, "numpy")}
         procs = {
             name: subprocess.Popen(
-                [sys.executable, __file__, "--worker", tree],
+                [sys.executable, __file__, "--worker", tree, mode],
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
                 text=True,
                 cwd=tmp,
+                env=dict(os.environ, SYNTHHANDS_COMPOSITOR_KERNEL=kernel),
             )  # fmt: skip
-            for name, tree in trees.items()
+            for name, (tree, kernel) in trees.items()
         }
         try:
             for name, p in procs.items():
@@ -139,30 +313,118 @@ def against(rev: str, rounds: int) -> None:
                 text = ", ".join(
                     f"{name}: {1 / b[0]:.1f}/s wall, {1 / b[1]:.1f}/s CPU-time" for name, b in best.items()
                 )
-                ratio = best[rev][1] / best["this tree"][1]
-                print(f"{w}x{h} full pipeline, best of {rounds} interleaved rounds of {n}: {text}; "
-                      f"speed-up {ratio:.2f}x (CPU time)")  # fmt: skip
-                print(f"FIGURE composite_{w}x{h}_speedup_vs_{rev} {ratio:.2f} x")
+                ratio = best[rev][1] / best["numba"][1]
+                ratio_np = best[rev][1] / best["numpy"][1]
+                print(f"{w}x{h} {mode}, best of {rounds} interleaved rounds of {n}: {text}; speed-up over "
+                      f"{rev} {ratio:.2f}x with the kernels, {ratio_np:.2f}x on the numpy path "
+                      f"(CPU time); target {TARGETS[(w, h)]:.0f}/s")  # fmt: skip
+                tag = "" if mode == "synthetic" else "production_"
+                print(f"FIGURE composite_{tag}{w}x{h}_speedup_vs_{rev} {ratio:.2f} x")
+                print(f"FIGURE composite_{tag}{w}x{h}_numpy_speedup_vs_{rev} {ratio_np:.2f} x")
+                for name, b in best.items():
+                    print(f"FIGURE composite_{tag}{w}x{h}_cpu_per_s_{name} {1 / b[1]:.1f} composites/s")
         finally:
             for p in procs.values():
                 p.stdin.close()
                 p.wait()
 
 
+def compile_seconds() -> float:
+    """Seconds numba takes to compile the compositor's kernels from nothing: the first sample
+    less the second, in a fresh process with an empty numba cache (what `cache=True` saves every
+    later process)."""
+    code = (
+        "import sys, time; sys.path.insert(0, 'benchmarks'); import bench_composite as b; "
+        "bank = b.catalogue_bank(); r = b.ProductionRender(320, 240); t = []\n"
+        "for s in range(2):\n"
+        "    t0 = time.perf_counter(); r.sample(s, bank); t.append(time.perf_counter() - t0)\n"
+        "print(t[0] - t[1])"
+    )
+    root = Path(__file__).resolve().parent.parent
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, NUMBA_CACHE_DIR=tmp, SYNTHHANDS_COMPOSITOR_KERNEL="numba")
+        out = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise SystemExit(out.stderr)
+    return float(out.stdout.split()[-1])
+
+
+def production(n: int, rounds: int) -> None:
+    """The production figures: one composite per real render from the catalogue bank, per-render
+    costs (validation, per-render caches, labels) charged to it; both compositor paths."""
+    from generator.compositing._kernel import ENV
+
+    try:  # the real render needs Blender (the bpy wheel) the first time
+        for size in TARGETS:
+            real_render(*size)
+    except Exception as err:  # noqa: BLE001 - any failure of the render job: say so, go on
+        print(f"production figures skipped: no real render could be made ({err})")
+        return
+    bank = catalogue_bank()
+    jit = compile_seconds()
+    print(f"numba compile of the kernels (once per machine; cached on disk): {jit:.1f} s")
+    print(f"FIGURE composite_numba_compile_s {jit:.1f} s")
+    print(f"production bank: {len(bank.textures)} textures, {len(bank.skins)} skins, "
+          f"{len(bank.backgrounds)} backgrounds, cache budget {bank.cache_mb:.0f} MB")  # fmt: skip
+    for (w, h), target in TARGETS.items():
+        os.environ[ENV] = "numba"
+        t0 = time.perf_counter()
+        ProductionRender(w, h).sample(0, bank)  # the first sample: numba's compile (or cache load)
+        first = time.perf_counter() - t0
+        os.environ.pop(ENV)
+        fill, nbytes = fill_time(bank, w, h)
+        # warm: enough draws that the worker's cache has seen most of the catalogue
+        r = bench_production(w, h, bank, n, rounds, warm=160)
+        for kernel, (wall, cpu) in r["best"].items():
+            rate = 1.0 / wall
+            verdict = "meets" if rate >= target else "MISSES"
+            print(
+                f"{w}x{h} production, {kernel} path (real render, colour camera rendered, catalogue bank, "
+                f"validation + per-render caches + labels per composite): {rate:.1f} composites/s "
+                f"({wall * 1e3:.2f} ms; best of {rounds} rounds of {n}); CPU-time rate {1.0 / cpu:.1f}/s; "
+                f"{verdict} the target of {target:.0f}/s"
+            )
+            print(f"FIGURE composite_production_{kernel}_{w}x{h}_per_s {rate:.1f} composites/s")
+            print(f"FIGURE composite_production_{kernel}_{w}x{h}_cpu_per_s {1.0 / cpu:.1f} composites/s")
+            print(f"FIGURE composite_production_{kernel}_{w}x{h}_ms {wall * 1e3:.2f} ms")
+            shares = r["shares"][kernel]
+            print("  stage shares: " + ", ".join(f"{k} {v * 100:.0f}%" for k, v in shares.items()))
+            for k, v in shares.items():
+                print(f"FIGURE composite_production_{kernel}_{w}x{h}_share_{k} {v * 100:.1f} %")
+        ratio = r["best"]["numpy"][1] / r["best"]["numba"][1]
+        print(
+            f"{w}x{h} production: kernels / numpy {ratio:.2f}x (CPU time, same run). Not counted: EXR "
+            f"decode {r['read'] * 1e3:.1f} ms per view, PNG encoding {r['png'] * 1e3:.1f} ms per sample; "
+            f"decoding the whole catalogue once per worker process (its shards' banks share it) "
+            f"{fill:.2f} s ({nbytes / 2**20:.0f} MB cached; {fill / 400 * 1e3:.2f} ms per sample if "
+            f"spread over one 400-sample shard); first sample {first:.2f} s"
+        )
+        print(f"FIGURE composite_production_{w}x{h}_target {target:.0f} composites/s")
+        print(f"FIGURE composite_production_{w}x{h}_kernel_speedup {ratio:.2f} x")
+        print(f"FIGURE composite_production_{w}x{h}_png_ms {r['png'] * 1e3:.2f} ms")
+        print(f"FIGURE composite_production_{w}x{h}_catalogue_fill_s {fill:.2f} s")
+        print(f"FIGURE composite_production_{w}x{h}_cache_mb {nbytes / 2**20:.0f} MB")
+        print(f"FIGURE composite_production_{w}x{h}_first_s {first:.2f} s")
+
+
 def main() -> None:
     if len(sys.argv) > 2 and sys.argv[1] == "--worker":
-        worker(sys.argv[2])
+        worker(sys.argv[2], sys.argv[3] if len(sys.argv) > 3 else "synthetic")
         return
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="fewer composites per round")
     parser.add_argument("--full", action="store_true")
     parser.add_argument("--against", metavar="REV", help="also time git revision REV, interleaved")
+    parser.add_argument("--production", action="store_true", help="only the production figures")
     args = parser.parse_args()
     cv2.setNumThreads(1)
     if args.against:
-        against(args.against, 3 if args.quick else 6)
+        against(args.against, 3 if args.quick else 6, "production" if args.production else "synthetic")
         return
     n, rounds = (40, 3) if args.quick else (200, 5)
+    production(n, rounds)
+    if args.production:
+        return
     with tempfile.TemporaryDirectory() as tmp:
         # rendered backgrounds (exact depth, like the asset bank's procedural scenes): the sensor
         # model then runs over the whole composite, the costlier case

@@ -7,6 +7,7 @@ cache (the cache is not pickled). Backgrounds are prepared as the render camera 
 
 from __future__ import annotations
 
+import os
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +36,25 @@ def _read_rgb(path: Path) -> np.ndarray:
     elif img.shape[2] != 3:
         raise ValueError(f"{path}: expected RGB, got {img.shape[2]} channels")
     return np.ascontiguousarray(img[..., ::-1])
+
+
+_CACHE: OrderedDict = OrderedDict()
+"""The process's decoded assets, least recently used first (see `AugmentationBank`)."""
+
+
+def clear_cache() -> None:
+    """Empty the process's asset cache (tests, benchmarks of a cold worker)."""
+    _CACHE.clear()
+
+
+def _nbytes(value) -> int:
+    """Bytes of a cached value: an array, or a prepared background with its derived maps."""
+    if isinstance(value, np.ndarray):
+        return value.nbytes
+    if isinstance(value, PreparedBackground):
+        arrays = [value.color, value.depth, value.normals, value.lum, *value.cache.values()]
+        return sum(a.nbytes for a in arrays if isinstance(a, np.ndarray))
+    return 0
 
 
 def _partial(name: str) -> bool:
@@ -86,19 +106,35 @@ class AugmentationBank:
     textures: tileable object textures, skins: textures in the hand mesh's UV space (PNG paths or
     (h, w, 3) uint8 RGB arrays); backgrounds: folders (see `Background.load`) or `Background`s.
     The cache holds decoded linear textures and backgrounds resampled to the render camera; it is
-    per process (a DataLoader worker fills its own) and bounded by `cache_size` entries.
+    per process (a DataLoader worker fills its own; not pickled), shared by the banks of a process
+    for assets given as files (keyed by path and modification time), least recently used first
+    out, and bounded by `cache_mb` megabytes (and by `cache_size` entries when given). The default
+    budget, 1 GiB, holds the whole asset catalogue for both render sizes: 155 textures of 256x256
+    (122 MB as linear float32), 12 skins of 512x512 (38 MB), 20 backgrounds prepared with their
+    derived maps (about 3 MB each at 320x240, 13 MB at 640x480): 223 MB at 320x240, 436 MB at
+    640x480 (`benchmarks/bench_composite.py`). A build's worker composites once per render and
+    draws a new asset almost every time: it then decodes each asset once per process, not once
+    per composite (a 64-entry cache missed on most draws).
     """
 
-    def __init__(self, textures=(), skins=(), backgrounds=(), cache_size: int = 64):
+    def __init__(
+        self, textures=(), skins=(), backgrounds=(), cache_size: int | None = None, cache_mb: float = 1024.0
+    ):
         self.textures = list(textures)
         self.skins = list(skins)
         self.backgrounds = list(backgrounds)
-        self.cache_size = int(cache_size)
-        self._cache: OrderedDict = OrderedDict()
+        self.cache_size = None if cache_size is None else int(cache_size)
+        self.cache_mb = float(cache_mb)
+        self._token = object()  # names this bank's array assets in the process's cache
 
     @classmethod
     def from_folders(
-        cls, textures=None, skins=None, backgrounds=None, cache_size: int = 64
+        cls,
+        textures=None,
+        skins=None,
+        backgrounds=None,
+        cache_size: int | None = None,
+        cache_mb: float = 1024.0,
     ) -> AugmentationBank:
         """Every `*.png`/`*.jpg` in `textures` and `skins`, every sub-folder of `backgrounds`
         (names starting with '.' or holding '.tmp' / '.part' are files still being written)."""
@@ -121,22 +157,56 @@ class AugmentationBank:
             if not b.is_dir():
                 raise FileNotFoundError(f"{b}: folder not found")
             bgs = sorted(p for p in b.iterdir() if p.is_dir() and not _partial(p.name))
-        return cls(images(textures), images(skins), bgs, cache_size)
+        return cls(images(textures), images(skins), bgs, cache_size, cache_mb)
 
     def __getstate__(self):  # workers start with an empty cache, not a copy of the parent's
         state = dict(self.__dict__)
-        state["_cache"] = OrderedDict()
+        state.pop("_token", None)
         return state
 
+    def __setstate__(self, state):  # banks pickled before the byte budget existed
+        state.setdefault("cache_mb", 1024.0)
+        state.pop("_cache", None)
+        self.__dict__.update(state)
+        self._token = object()
+
+    def cache_bytes(self) -> int:
+        """Bytes the process's asset cache holds now (shared by every bank of this process)."""
+        return sum(_nbytes(v) for v in _CACHE.values())
+
+    def _key(self, key: tuple) -> tuple:
+        """The cache key of (kind, index, ...): by file path when the asset is a file, so that
+        every bank of a process (a build makes one per shard) shares what is decoded; else by
+        this bank (its arrays)."""
+        lists = {"texture": self.textures, "skin": self.skins, "skin_mean": self.skins}
+        items = lists.get(key[0], self.backgrounds)
+        item = items[key[1]]
+        if isinstance(item, str | Path):
+            try:  # a file (or folder) replaced under the same name is read again
+                stamp = os.stat(item).st_mtime_ns
+            except OSError:
+                stamp = None  # the loader raises, naming the file
+            return (key[0], str(item), stamp, *key[2:])
+        return (key[0], self._token, *key[1:])
+
     def _cached(self, key, make):
-        if key in self._cache:
-            self._cache.move_to_end(key)
-            return self._cache[key]
+        key = self._key(key)
+        if key in _CACHE:
+            _CACHE.move_to_end(key)
+            return _CACHE[key]
         value = make()
-        self._cache[key] = value
-        while len(self._cache) > self.cache_size:
-            self._cache.popitem(last=False)
+        _CACHE[key] = value
+        budget = self.cache_mb * 2**20
+        # sizes are summed only when something new comes in (rare once a worker is warm)
+        while len(_CACHE) > 1 and (
+            (self.cache_size is not None and len(_CACHE) > self.cache_size) or self.cache_bytes() > budget
+        ):
+            _CACHE.popitem(last=False)
         return value
+
+    def skin_mean(self, i: int) -> np.ndarray:
+        """(3,) float32 mean linear colour of skin i (cached: a pass over the whole atlas)."""
+        return self._cached(("skin_mean", i), lambda: self.skin(i).reshape(-1, 3).mean(axis=0))
 
     def _linear_image(self, kind: str, items: list, i: int) -> np.ndarray:
         def make():

@@ -18,6 +18,9 @@ DataLoader worker and in the offline export. Stages, in order:
    camera's own view (warped), noise, and the colormap `color_on_depth` from the sensor depth.
 
 `chroma_export` writes the raw render the way SynthHands ships it: background RGB (14, 255, 14).
+The relighting, the foreground-over-background blend and the end of the SR300 model run as
+compiled loops (`generator.compositing._kernel`, numba) that give the numpy path's bytes;
+`SYNTHHANDS_COMPOSITOR_KERNEL=numpy` runs the numpy reference instead.
 Layer conventions (the render job's contract): `generator.dataset.layers`; UV (0, 0) is the bottom-left
 corner of a texture image (Blender's convention).
 """
@@ -32,6 +35,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from generator.compositing import _kernel
 from generator.compositing.bank import AugmentationBank
 from generator.config import to_dict
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig
@@ -67,6 +71,7 @@ from generator.sensor.sr300 import (
 
 WRIST_PARTS = sorted(JOINT_PARTS[0] - {PART_ARM})
 """The hand's parts next to the arm (the wrist's skin): the arm's colour follows them."""
+_IS_WRIST = np.isin(np.arange(256), WRIST_PARTS)  # part id -> bool: one lookup, not `np.isin`'s sort
 _APPEARANCE = ("combined", "albedo", "diffuse_light", "glossy_color", "glossy_light", "emission", "uv")
 _APPEARANCE += ("mask_hand", "mask_forearm", "mask_object", "alpha", "part")
 
@@ -193,6 +198,13 @@ def _apply_region(color, lum, mask, region, albedo, L, rendered):
     anti-aliased edges (the albedo and UV passes are averaged over the pixel's samples, empty ones
     included: premultiplied by the coverage). Near-black pixels take the additive change."""
     m = mask[region] & rendered[region]
+    if _kernel.enabled():  # the same chain in one compiled pass (generator.compositing._kernel)
+        _kernel.relight(
+            color[region], lum[region], m, L["diffuse_light"][region], L["glossy_color"][region],
+            L["glossy_light"][region], L["emission"][region], L["albedo"][region], albedo,
+            luminance(albedo), np.float32(_RELIGHT_FLOOR),
+        )  # fmt: skip
+        return
     light = L["diffuse_light"][region]
     rest = L["glossy_color"][region] * L["glossy_light"][region]
     rest += L["emission"][region]
@@ -265,13 +277,13 @@ def _swap_skin(L, color, lum, p: dict | None, bank, rendered, arm_ratio=None):
         return None
     skin = bank.skin(p["skin"])
     hand = _bbox(L["mask_hand"])
-    new_mean = skin.reshape(-1, 3).mean(axis=0)
+    new_mean = bank.skin_mean(p["skin"])  # the same mean, computed once per skin
     old_mean = None
     if hand is not None:
         uv, coverage = _texture_uv(L, hand)
         tex = sample_texture(uv, skin, tile=False)
         full = L["mask_hand"][hand] & (coverage[..., 0] >= 1.0)  # unpremultiplied albedo there
-        for near_arm in (full & np.isin(L["part"][hand], WRIST_PARTS), full, L["mask_hand"][hand]):
+        for near_arm in (full & _IS_WRIST[L["part"][hand]], full, L["mask_hand"][hand]):
             if np.count_nonzero(near_arm) >= 8:
                 new_mean = _masked_mean(tex, near_arm)
                 old_mean = _masked_mean(L["albedo"][hand], near_arm)
@@ -588,9 +600,9 @@ def composite(
     params["color"] = cp
     background = None if bg is None else cv2.LUT(bg.color, camera_lut(cp))
     gains = foreground_gains(L, config.color, cp).astype(np.float32)  # auto white balance, exposure
-    if fg is not None:
-        fg = (fg[0] * gains, *fg[1:])
-    view = _over(fg, background, (h, w))
+    view = _over(fg, background, (h, w), gains)
+    if fg is not None:  # the colour camera's warped view takes the foreground with the gains
+        fg = (fg[0] * gains, *fg[1:]) if color_layers is None and config.color.color_view else fg
     clock.lap("color_exposure")
     if not config.color.color_view:
         color = None
@@ -660,22 +672,38 @@ def _rendered_color_view(color_layers, rig: Rig, bg_layer, params: dict, bank, g
     _retexture_object(Lb, color_b, lum_b, params["object_texture"], bank, rb)
     _swap_skin(Lb, color_b, lum_b, params["skin"], bank, rb, arm_ratio)
     alpha_b = np.where(rb, np.minimum(Lb["alpha"], 1.0), np.float32(0))
-    fg = (color_b * gains, alpha_b, np.where(rb, d[box], np.float32(0)), box)
-    return _over(fg, background, hw), zc
+    fg = (color_b, alpha_b, np.where(rb, d[box], np.float32(0)), box)
+    return _over(fg, background, hw, gains), zc
 
 
-def _over(fg, background: np.ndarray | None, hw: tuple[int, int]) -> np.ndarray:
+def _over(
+    fg, background: np.ndarray | None, hw: tuple[int, int], gains: np.ndarray | None = None
+) -> np.ndarray:
     """A view's composite, (H, W, 3) uint8 sRGB: the premultiplied foreground (colour, coverage,
-    depth, box) over the background (black without one), blended in linear light at partly
-    covered pixels, so the render's anti-aliased edge meets the background it now stands on."""
+    depth, box) times `gains` ((3,) float32, the camera's; None: 1) over the background (black
+    without one), blended in linear light at partly covered pixels, so the render's anti-aliased
+    edge meets the background it now stands on."""
     view = np.zeros(hw + (3,), np.uint8) if background is None else background.copy()
     if fg is None:
         return view
     color, alpha, depth, box = fg
+    if _kernel.enabled():  # gains, blend and sRGB encoding in one compiled pass
+        g = np.ones(3, np.float32) if gains is None else np.asarray(gains, np.float32)
+        _kernel.over(view[box], color, g, alpha, depth, *_kernel_srgb_tables())
+        return view
+    if gains is not None:
+        color = color * gains
     m = depth > 0
     lin = color + (np.float32(1.0) - alpha)[..., None] * srgb_to_linear(view[box])
     np.copyto(view[box], linear_to_srgb(lin), where=m[..., None])
     return view
+
+
+def _kernel_srgb_tables():
+    """(decode (256,) f32, encode16 (65536,) uint8, 4095.0): `colorspace`'s sRGB tables."""
+    from generator.dataset import colorspace as cs
+
+    return cs._SRGB_DECODE, cs._SRGB_ENCODE16, float(cs._ENC_N - 1)
 
 
 def chroma_export(

@@ -27,7 +27,7 @@ import numpy as np
 
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, pixel_rays
 from generator.sensor._arrays import nonzero2d
-from generator.sensor._random import fast_normal, fast_uniform
+from generator.sensor._random import _QUANTILES, fast_normal, fast_uniform
 
 _K3 = np.ones((3, 3), np.uint8)
 _TOL_PX = 0.25  # projector-column slack: float rounding on smooth surfaces must not self-shadow
@@ -236,6 +236,8 @@ def grazing_keep(intr: Intrinsics, config: SR300Config, normals: np.ndarray) -> 
     """Probability that a pixel survives grazing incidence, (H, W) f32: 1 below
     `grazing_start_deg`, falling linearly in cos(incidence) to 0 at `grazing_end_deg`. It depends
     on the geometry only, so a render composited many times computes it once."""
+    if _compiled():
+        return _grazing_keep_compiled(intr, config, normals)
     rx, ry, rz = _unit_rays(intr)
     cos = np.abs(normals[..., 0] * rx + normals[..., 1] * ry + normals[..., 2] * rz)
     c0, c1 = (
@@ -244,6 +246,21 @@ def grazing_keep(intr: Intrinsics, config: SR300Config, normals: np.ndarray) -> 
     )
     span = max(c0 - c1, 1e-6)
     return np.clip((cos - np.float32(c1)) * np.float32(1.0 / span), 0.0, 1.0)
+
+
+def _grazing_keep_compiled(intr: Intrinsics, config: SR300Config, normals: np.ndarray) -> np.ndarray:
+    """`grazing_keep` as one compiled pass (`generator.compositing._kernel.grazing_keep`)."""
+    from generator.compositing import _kernel
+
+    rx, ry, rz = _unit_rays(intr)
+    c0, c1 = (
+        math.cos(math.radians(config.grazing_start_deg)),
+        math.cos(math.radians(config.grazing_end_deg)),
+    )
+    span = max(c0 - c1, 1e-6)
+    out = np.empty(normals.shape[:2], np.float32)
+    _kernel.grazing_keep(normals, rx, ry, rz, np.float32(c1), np.float32(1.0 / span), out)
+    return out
 
 
 _UNIT_RAYS: dict = {}
@@ -354,6 +371,9 @@ def simulate_depth(
         ze[drop] = 0.0
         z[ev, eu] = ze
 
+    if _compiled():
+        return _simulate_tail_compiled(z_all, box, nm, shadow, rng, intr, config, crop, ev.size,
+                                       normals, albedo_lum, dropout_p, grazing)  # fmt: skip
     if config.disparity_sigma_px > 0:
         # d = fb / z; d' = d + sigma_d n; z' = fb / d' = z / (1 + sigma_d n z / fb)
         fb = native_focal(intr) * abs(config.projector_offset_x_m)
@@ -388,6 +408,61 @@ def simulate_depth(
         dropout_px=int(np.count_nonzero(dropped)),
     )
     return k, stats
+
+
+def _compiled() -> bool:
+    """Whether the compositor's compiled kernels run (`generator.compositing._kernel.enabled`)."""
+    from generator.compositing import _kernel
+
+    return _kernel.enabled()
+
+
+def _dropout_p(rows, cols, intr, crop, config, normals, albedo_lum, dropout_p, grazing) -> np.ndarray:
+    """The dropout probability over the box (rows, cols), as `simulate_depth` computes it."""
+    if dropout_p is not None:  # precomputed grazing / dark probability; chance added here
+        # 1 - (1 - p) (1 - r) = p (1 - r) + r
+        r = np.float32(config.random_dropout_prob)
+        p = dropout_p[rows, cols] * (np.float32(1.0) - r)
+        p += r
+        return p
+    nrm = None if normals is None else normals[rows, cols]
+    lum = None if albedo_lum is None else albedo_lum[rows, cols]
+    graze = None if grazing is None else grazing[rows, cols]
+    return dropout_probability(crop, config, nrm, lum, grazing=graze)
+
+
+def _simulate_tail_compiled(z_all, box, nm, shadow, rng, intr, config, crop, edge_px, normals,
+                            albedo_lum, dropout_p, grazing) -> tuple[np.ndarray, dict]:  # fmt: skip
+    """`simulate_depth` from the disparity noise on, with the same draws in the same order, as one
+    compiled pass (`generator.compositing._kernel.sensor_tail`): the same bytes."""
+    from generator.compositing import _kernel
+
+    rows, cols = box
+    r0, r1, _ = rows.indices(z_all.shape[0])
+    c0, c1, _ = cols.indices(z_all.shape[1])
+    shape = (r1 - r0, c1 - c0)
+    idx, table = np.zeros(0, np.uint16), np.zeros(1, np.float32)
+    if config.disparity_sigma_px > 0:
+        fb = native_focal(intr) * abs(config.projector_offset_x_m)
+        n = shape[0] * shape[1]
+        idx = np.frombuffer(rng.bytes(2 * n), dtype=np.uint16)  # as `fast_normal` draws them
+        table = _QUANTILES * np.float32(config.disparity_sigma_px / fb)
+    p = _dropout_p(rows, cols, intr, crop, config, normals, albedo_lum, dropout_p, grazing)
+    u = fast_uniform(rng, shape)
+    lo = math.ceil(config.min_depth_m / config.depth_unit_m - 1e-6)
+    hi = math.floor(config.max_depth_m / config.depth_unit_m + 1e-6)
+    out = np.empty(z_all.shape, np.int32)
+    no_mask = np.zeros((0, 0), bool)
+    dropped = _kernel.sensor_tail(
+        z_all, r0, r1, c0, c1, no_mask if nm is None else nm, idx, table, p, u,
+        no_mask if shadow is None else shadow, 1.0 / config.depth_unit_m, lo, hi, out,
+    )  # fmt: skip
+    stats = dict(
+        shadow_px=int(np.count_nonzero(shadow)) if shadow is not None else 0,
+        edge_px=int(edge_px),
+        dropout_px=int(dropped),
+    )
+    return out, stats
 
 
 def _crop_intrinsics(intr: Intrinsics, rows: slice, cols: slice) -> Intrinsics:

@@ -315,3 +315,19 @@ def test_appearance_seed_keeps_the_look_and_redraws_the_noise(layers, bank):
     assert (
         c["params"]["background"] != d["params"]["background"] or c["params"]["skin"] != d["params"]["skin"]
     )
+
+
+def test_bank_cache_is_shared_by_path_and_bounded_in_bytes(tmp_path):
+    from generator.compositing.bank import clear_cache
+
+    folders = write_bank(tmp_path, seed=0, textures=3, skins=1, backgrounds=1)
+    clear_cache()
+    a, b = AugmentationBank.from_folders(**folders), AugmentationBank.from_folders(**folders)
+    assert a.texture(0) is b.texture(0)  # a build's banks (one per shard) share the decoded asset
+    assert np.array_equal(a.skin_mean(0), a.skin(0).reshape(-1, 3).mean(axis=0))
+    small = AugmentationBank.from_folders(**folders, cache_mb=a.texture(0).nbytes * 1.5 / 2**20)
+    clear_cache()
+    for i in range(3):
+        small.texture(i)
+    assert small.cache_bytes() <= small.cache_mb * 2**20  # least recently used out
+    assert pickle.loads(pickle.dumps(small)).texture(2) is small.texture(2)  # same process: shared
