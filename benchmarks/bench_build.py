@@ -1,10 +1,19 @@
 """Data set build throughput and its scaling from 1 to 2 local workers (one core per worker).
 
-Builds the same small config twice into fresh folders, in the same run: `--workers 1` and
-`--workers 2`, each worker rendering with one Cycles thread (`render.threads: 1`), so that N
-workers use N cores. Scaling efficiency = (samples/s with 2 workers) / (2 x samples/s with 1).
-Also prints the time split of a shard task (render job vs compositing and encoding) from the
-1-worker build's logs. Prints `FIGURE name value unit` lines for `make bench`.
+Builds the same small config repeatedly into fresh folders, in the same run, interleaved:
+`--workers 1`, `--workers 2`, 1, 2, ... (`--repeats` of each, 3 in the full run), so that load from
+other processes on the machine hits both alike. Before the first timed build the caches are warmed:
+the assets are built and one untimed build runs (Blender, the Python modules and the asset files
+are then in the page cache for every timed build). Every worker is held to one core: Blender renders
+with one Cycles thread (`render.threads: 1`) and the build's environment sets OMP_NUM_THREADS,
+OPENBLAS_NUM_THREADS, MKL_NUM_THREADS, NUMBA_NUM_THREADS and OPENCV_FOR_THREADS_NUM (OpenCV's
+thread count, so cv2 in the compositing runs on one thread) to 1, so that N workers use N cores.
+
+Scaling efficiency = (samples/s with 2 workers) / (2 x samples/s with 1), computed per interleaved
+pair (each 1-worker build with the 2-worker build right after it); reported: the median of the
+pairs with their min and max, beside the target (>= 90 %). Also prints the time split of a shard
+task (render job vs compositing and encoding) from the 1-worker builds' logs. Prints `FIGURE name
+value unit` lines for `make bench`.
 """
 
 from __future__ import annotations
@@ -12,6 +21,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -40,6 +51,21 @@ def config(scenes: int, frames: int, resolution: list[int]) -> dict:
     }
 
 
+PINNED = {
+    var: "1"
+    for var in (
+        "OMP_NUM_THREADS",
+        "OPENBLAS_NUM_THREADS",
+        "MKL_NUM_THREADS",
+        "NUMBA_NUM_THREADS",
+        "OPENCV_FOR_THREADS_NUM",
+    )
+}
+"""One thread per worker process for every library that would start its own pool."""
+
+TARGET_EFFICIENCY = 90.0
+
+
 def run_build(cfg_path: Path, out: Path, workers: int) -> float:
     start = time.perf_counter()
     proc = subprocess.run(
@@ -57,6 +83,7 @@ def run_build(cfg_path: Path, out: Path, workers: int) -> float:
         cwd=ROOT,
         capture_output=True,
         text=True,
+        env={**os.environ, **PINNED},
     )
     elapsed = time.perf_counter() - start
     if proc.returncode != 0:
@@ -64,43 +91,87 @@ def run_build(cfg_path: Path, out: Path, workers: int) -> float:
     return elapsed
 
 
+def render_share(folder: Path) -> float | None:
+    render_s = total_s = 0.0
+    for log in (folder / "logs").glob("*.log"):
+        for line in log.read_text().splitlines():
+            if line.startswith("  timing "):
+                timing = json.loads(line.split("timing ", 1)[1])
+                render_s += timing["render_s"]
+                total_s += timing["total_s"]
+    return render_s / total_s if total_s > 0 else None
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--quick", action="store_true", help="4 scenes x 2 frames at 160x120")
-    parser.add_argument("--full", action="store_true", help="4 scenes x 4 frames at 320x240")
+    parser.add_argument("--quick", action="store_true", help="4 scenes x 2 frames at 160x120, 2 pairs")
+    parser.add_argument("--full", action="store_true", help="4 scenes x 4 frames at 320x240, 3 pairs")
+    parser.add_argument("--repeats", type=int, default=0, help="timed builds per worker count")
     args = parser.parse_args()
     scenes, frames, res = (4, 2, [160, 120]) if not args.full else (4, 4, [320, 240])
+    repeats = args.repeats or (3 if args.full else 2)
     cfg = config(scenes, frames, res)
     samples = scenes * frames * 5 * cfg["composites_per_render"]
+    print(f"load average at the start {os.getloadavg()} (cores here: {os.cpu_count()})", flush=True)
+    times: dict[int, list[float]] = {1: [], 2: []}
+    shares = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         cfg_path = tmp / "bench.yaml"
         cfg_path.write_text(yaml.safe_dump(cfg))
-        # assets are built once before timing (both runs share the cache)
+        # warm the caches: assets built, then one untimed build (all timed runs share the cache)
         subprocess.run([sys.executable, "-m", "synthhands", "assets", "build"], cwd=ROOT, check=True,
                        capture_output=True)  # fmt: skip
-        t1 = run_build(cfg_path, tmp / "w1", 1)
-        t2 = run_build(cfg_path, tmp / "w2", 2)
-        render_s = total_s = 0.0
-        for log in (tmp / "w1" / "logs").glob("*.log"):
-            for line in log.read_text().splitlines():
-                if line.startswith("  timing "):
-                    timing = json.loads(line.split("timing ", 1)[1])
-                    render_s += timing["render_s"]
-                    total_s += timing["total_s"]
-    rate1, rate2 = samples / t1, samples / t2
-    efficiency = rate2 / (2 * rate1)
+        t = run_build(cfg_path, tmp / "warmup", 2)
+        print(f"warm-up build (2 workers, untimed): {t:.1f} s", flush=True)
+        for k in range(repeats):
+            for workers in (1, 2):
+                out = tmp / f"w{workers}_{k}"
+                t = run_build(cfg_path, out, workers)
+                times[workers].append(t)
+                print(
+                    f"pair {k + 1}, {workers} worker(s): {t:.1f} s ({samples / t:.3f} samples/s)", flush=True
+                )
+                if workers == 1:
+                    share = render_share(out)
+                    if share is not None:
+                        shares.append(share)
+                shutil.rmtree(out, ignore_errors=True)
+    pairs = [t1 / (2 * t2) * 100 for t1, t2 in zip(times[1], times[2], strict=True)]
+    eff = statistics.median(pairs)
+    rate1 = samples / statistics.median(times[1])
+    rate2 = samples / statistics.median(times[2])
     print(
         f"{scenes} scenes x {frames} frames x 5 cameras x 2 composites = {samples} samples, {res[0]}x{res[1]}"
     )
-    print(f"1 worker: {t1:.1f} s ({rate1:.3f} samples/s); 2 workers: {t2:.1f} s ({rate2:.3f} samples/s)")
-    print(f"scaling efficiency 1 -> 2 workers: {efficiency * 100:.0f} % (cores here: {os.cpu_count()})")
+    print(
+        f"1 worker: median {statistics.median(times[1]):.1f} s ({rate1:.3f} samples/s), "
+        f"runs {', '.join(f'{t:.1f}' for t in times[1])} s"
+    )
+    print(
+        f"2 workers: median {statistics.median(times[2]):.1f} s ({rate2:.3f} samples/s), "
+        f"runs {', '.join(f'{t:.1f}' for t in times[2])} s"
+    )
+    verdict = "meets" if eff >= TARGET_EFFICIENCY else "MISSES"
+    print(
+        f"scaling efficiency 1 -> 2 workers per pair: {', '.join(f'{e:.0f}' for e in pairs)} %; median "
+        f"{eff:.0f} % (min {min(pairs):.0f}, max {max(pairs):.0f}), {verdict} the target "
+        f">= {TARGET_EFFICIENCY:.0f} %"
+    )
+    print(
+        f"load average at the end {os.getloadavg()} (other processes on the machine lower the 2-worker rate)"
+    )
     print(f"FIGURE build_samples_per_s_1worker {rate1:.3f} samples/s")
     print(f"FIGURE build_samples_per_s_2workers {rate2:.3f} samples/s")
-    print(f"FIGURE build_scaling_efficiency {efficiency * 100:.1f} %")
-    if total_s > 0:
-        print(f"render job share of shard task time (1 worker): {render_s / total_s * 100:.0f} %")
-        print(f"FIGURE build_render_share {render_s / total_s * 100:.1f} %")
+    print(f"FIGURE build_scaling_efficiency {eff:.1f} % (target >= {TARGET_EFFICIENCY:.0f} %)")
+    print(f"FIGURE build_scaling_efficiency_min {min(pairs):.1f} %")
+    print(f"FIGURE build_scaling_efficiency_max {max(pairs):.1f} %")
+    if shares:
+        share = statistics.median(shares) * 100
+        print(
+            f"render job share of shard task time (1 worker, median of {len(shares)} builds): {share:.0f} %"
+        )
+        print(f"FIGURE build_render_share {share:.1f} %")
 
 
 if __name__ == "__main__":

@@ -12,8 +12,12 @@ Figures:
   job, which also loads kernels and builds the scene's BVH, is reported as `first_render`);
 - overhead share: each render is modelled as t(S) = overhead + S * c (S samples): rendering the
   same frames at 1 sample and at the preset's S gives c and the overhead (scene update, BVH,
-  denoising, compositing, file writing); share = overhead / t(S); a third run at 1 sample without
-  denoising splits the denoisers' share off (`denoise_share`, `overhead_share_excl_denoise`);
+  denoising, compositing, file writing); share = overhead / t(S); a third job at 1 sample without
+  denoising splits the denoisers' share off (`denoise_share`, `overhead_share_excl_denoise`, the
+  issue's target: <= 10 % at the standard preset). The three jobs run interleaved, several
+  rounds, each job several renders (medians of the steady renders, i.e. all but each job's
+  first); the estimates are printed raw, without clamping, with their per-round min and max (a
+  negative estimate is what was measured: the difference is within the noise);
 - peak RSS after 20 and after 200 renders (draft, 320x240) and its growth;
 - the naive ways, as ratios against the job (draft, 320x240, same frames): a new process per
   frame (`naive_process_ratio`), and one process rendering without persistent data
@@ -77,39 +81,99 @@ def mean(xs):
     return sum(xs) / len(xs)
 
 
-def bench_presets(folder: Path, resolutions, presets, frames: int, cameras) -> None:
+def median(xs):
+    xs = sorted(xs)
+    n = len(xs)
+    return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
+
+
+def split(cpu_S: float, cpu_1: float, cpu_1_raw: float, S: int) -> dict:
+    """The overhead model from steady CPU-s per render at S samples, at 1 sample, and at 1 sample
+    without denoising. No clamps: a negative estimate is returned as measured."""
+    per_sample = (cpu_S - cpu_1) / (S - 1) if S > 1 else 0.0
+    overhead = cpu_1 - per_sample
+    denoise = cpu_1 - cpu_1_raw
+    return {
+        "per_sample": per_sample,
+        "overhead": 100.0 * overhead / cpu_S,
+        "denoise": 100.0 * denoise / cpu_S,
+        "excl_denoise": 100.0 * (overhead - denoise) / cpu_S,
+    }
+
+
+TARGET_OVERHEAD = 10.0  # % of a render outside path tracing and denoising, standard preset
+
+
+def bench_presets(folder: Path, resolutions, presets, frames: int, cameras, rounds: int = 3) -> None:
+    """Per preset and resolution, `rounds` rounds of three jobs run interleaved (preset's S samples,
+    1 sample, 1 sample without denoising), each job several renders; the first render of every job
+    (kernel load, BVH) is left out of the steady figures."""
     for w, h in resolutions:
         for preset in presets:
-            n_frames = 1 if preset == "high" else frames
+            n_frames = min(frames, 2) if preset == "high" else frames
             cams = cameras[:1] if preset == "high" else cameras
-            spec = scene(folder, n_frames, (w, h), preset, cams)
-            S = spec.render.resolved_samples()
-            full = job(spec, folder)
-            one = job(scene(folder, n_frames, (w, h), preset, cams, samples=1), folder)
-            raw = job(scene(folder, n_frames, (w, h), preset, cams, samples=1, denoise=False), folder)
-            steady = full["renders"][1:] or full["renders"]
-            steady1 = one["renders"][1:] or one["renders"]
-            wall_s, cpu_s = mean([r[0] for r in steady]), mean([r[1] for r in steady])
-            cpu_1 = mean([r[1] for r in steady1])
-            cpu_1_raw = mean([r[1] for r in (raw["renders"][1:] or raw["renders"])])
-            denoise = max(cpu_1 - cpu_1_raw, 0.0)
-            per_sample = max((cpu_s - cpu_1) / (S - 1), 0.0) if S > 1 else 0.0
-            overhead = max(cpu_1 - per_sample, 0.0)
+            variants = {
+                "full": {},
+                "one": {"samples": 1},
+                "raw": {"samples": 1, "denoise": False},
+            }
+            S = scene(folder, n_frames, (w, h), preset, cams).render.resolved_samples()
+            runs = {k: [] for k in variants}  # per round: the job's dict
+            for _ in range(rounds):
+                for name, extra in variants.items():
+                    runs[name].append(job(scene(folder, n_frames, (w, h), preset, cams, **extra), folder))
+
+            def steady(name, col, r=None, runs=runs):
+                jobs = runs[name] if r is None else [runs[name][r]]
+                return [x[col] for j in jobs for x in (j["renders"][1:] or j["renders"])]
+
+            cpu = {name: steady(name, 1) for name in variants}
+            wall = steady("full", 0)
+            pooled = split(median(cpu["full"]), median(cpu["one"]), median(cpu["raw"]), S)
+            per_round = [split(*(median(steady(name, 1, r)) for name in variants), S) for r in range(rounds)]
             tag = f"{preset}_{w}x{h}"
+            firsts = [j["renders"][0][0] for j in runs["full"]]
             print(
-                f"{tag}: {S} samples, {len(full['renders'])} renders, build {full['build'][0]:.2f} s, "
-                f"first render {full['renders'][0][0]:.2f} s; steady {wall_s:.2f} s wall, {cpu_s:.2f} CPU-s, "
-                f"at 1 sample {cpu_1:.2f} CPU-s",
+                f"{tag}: {S} samples, {rounds} rounds x 3 jobs interleaved, "
+                f"{len(runs['full'][0]['renders'])} renders per job "
+                f"({len(cpu['full'])} steady renders per variant), build "
+                f"{runs['full'][0]['build'][0]:.2f} s, first render {median(firsts):.2f} s",
                 flush=True,
             )
-            figure(f"render_{tag}_s_per_frame_camera", wall_s, "s")
-            figure(f"render_{tag}_cpu_s_per_frame_camera", cpu_s, "cpu-s")
-            figure(f"render_{tag}_first_render", full["renders"][0][0], "s")
-            figure(f"render_{tag}_overhead_share", 100.0 * overhead / cpu_s, "%")
-            figure(f"render_{tag}_denoise_share", 100.0 * denoise / cpu_s, "%")
-            figure(
-                f"render_{tag}_overhead_share_excl_denoise", 100.0 * max(overhead - denoise, 0.0) / cpu_s, "%"
+            for name, label in (
+                ("full", f"{S} samples"),
+                ("one", "1 sample"),
+                ("raw", "1 sample, no denoise"),
+            ):
+                xs = cpu[name]
+                print(
+                    f"  steady CPU-s per render, {label}: median {median(xs):.3f} "
+                    f"(min {min(xs):.3f}, max {max(xs):.3f}; {' '.join(f'{x:.3f}' for x in xs)})"
+                )
+            print(
+                f"  steady wall s per render at {S} samples: median {median(wall):.3f} "
+                f"(min {min(wall):.3f}, max {max(wall):.3f})"
             )
+            for key, label in (
+                ("overhead", "overhead share (incl. denoising)"),
+                ("denoise", "denoise share"),
+                ("excl_denoise", "overhead outside path tracing + denoising"),
+            ):
+                rs = [pr[key] for pr in per_round]
+                print(
+                    f"  {label}: {pooled[key]:+.1f} % from the medians; per round "
+                    f"{', '.join(f'{x:+.1f}' for x in rs)} % (min {min(rs):+.1f}, max {max(rs):+.1f})"
+                )
+            figure(f"render_{tag}_s_per_frame_camera", median(wall), "s")
+            figure(f"render_{tag}_cpu_s_per_frame_camera", median(cpu["full"]), "cpu-s")
+            figure(f"render_{tag}_first_render", median(firsts), "s")
+            figure(f"render_{tag}_overhead_share", pooled["overhead"], "%")
+            figure(f"render_{tag}_denoise_share", pooled["denoise"], "%")
+            unit = f"% (target <= {TARGET_OVERHEAD:.0f} %)" if preset == "standard" else "%"
+            figure(f"render_{tag}_overhead_share_excl_denoise", pooled["excl_denoise"], unit)
+            rs = [pr["excl_denoise"] for pr in per_round]
+            figure(f"render_{tag}_overhead_share_excl_denoise_min", min(rs), "%")
+            figure(f"render_{tag}_overhead_share_excl_denoise_max", max(rs), "%")
 
 
 def bench_memory(folder: Path, checkpoints) -> None:
@@ -218,7 +282,7 @@ def main(argv=None) -> int:
         folder = Path(tmp)
         if "presets" in parts:
             if args.quick:
-                bench_presets(folder, [(320, 240)], ["draft", "standard"], 2, ("head_centre",))
+                bench_presets(folder, [(320, 240)], ["draft", "standard"], 4, ("head_centre",), rounds=2)
             else:
                 bench_presets(
                     folder,
@@ -226,6 +290,7 @@ def main(argv=None) -> int:
                     ["draft", "standard", "high"],
                     3,
                     ("head_centre", "chest"),
+                    rounds=3,
                 )
         if "memory" in parts:
             bench_memory(folder, (5, 20) if args.quick else (20, 200))

@@ -83,6 +83,95 @@ def loader_rate(ds: FrameDataset, n: int) -> float:
     return n / (time.perf_counter() - t)
 
 
+def sample_times(ds: FrameDataset, n: int, warmup: int) -> list[float]:
+    """Seconds of each of `n` samples after `warmup` untimed ones (a worker's bank cache fills as it
+    goes, as in an epoch)."""
+    for i in range(warmup):
+        ds[i % len(ds)]
+    out = []
+    for i in range(warmup, warmup + n):
+        t = time.perf_counter()
+        ds[i % len(ds)]
+        out.append(time.perf_counter() - t)
+    return out
+
+
+def asset_bank_folders() -> dict:
+    """data.textures / skins / backgrounds: the folders of the asset cache (`AssetStore`, the
+    catalogue a build composites from), building whatever is missing as a build does."""
+    from generator.assets import AssetStore
+
+    store = AssetStore()
+    kinds = {"textures": "texture", "skins": "skin", "backgrounds": "background"}
+    ids = {key: store.ids(kind) for key, kind in kinds.items()}
+    missing = store.missing([i for v in ids.values() for i in v])
+    if missing:
+        print(f"building {len(missing)} missing assets into {store.cache_dir} ...", flush=True)
+        store.build(missing)
+    out = {}
+    for key, v in ids.items():
+        if not v:
+            raise SystemExit(f"the asset catalogue has no {kinds[key]} assets")
+        folders = {store.location(i).parent for i in v}
+        if len(folders) != 1:
+            raise SystemExit(f"{kinds[key]} assets are in {len(folders)} folders, expected one")
+        out[key] = str(folders.pop())
+    return out
+
+
+CACHE = Path.home() / ".cache" / "synthhands" / "bench_train"
+"""Where the real render of `real_render_layers` is kept (rendered once)."""
+
+
+def real_render_layers(w: int = 640, h: int = 480, cache: Path = CACHE) -> Path:
+    """The depth camera's EXR of one real Blender render of the demo scene (hand gripping a can,
+    head_centre camera, standard preset), rendered once into `cache` (a minute or two on 2 cores)."""
+    folder = cache / f"{w}x{h}"
+    exr = folder / "render" / "head_centre" / "000000.exr"
+    if exr.is_file():
+        return exr
+    from generator.render.demo import demo_spec
+    from generator.render.launcher import run_render_job
+    from generator.scene.spec import save_spec
+
+    folder.mkdir(parents=True, exist_ok=True)
+    print(f"rendering the layers fixture into {folder} (once) ...", flush=True)
+    spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard", camera_names=("head_centre",))
+    run_render_job(save_spec(spec, folder / "spec.json"))
+    if not exr.is_file():
+        found = [str(f) for f in sorted(Path(spec.output).rglob("*.exr"))]
+        raise RuntimeError(f"the render job wrote {found}, not {exr}")
+    return exr
+
+
+def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str]:
+    """A raw-layer shard data set of `samples` samples at 640x480. The layers are one real Blender
+    render of the demo scene (hand gripping a can: object, skin, forearm and background stages all
+    run; `real_render_layers`), the annotations stick-hand ones (the loader's cost does not depend on
+    them). Falls back to the stick hands' own layers (no object) if the render fails."""
+    from generator.dataset.codec import encode_npz
+    from generator.dataset.layers import validate_layers
+    from generator.dataset.shards import RAW_DIR, ShardWriter, write_manifest
+    from generator.render.exr import read_layers
+    from training.data.stick_shards import make_sample
+
+    layers, source = None, "stick-hand layers (no object)"
+    try:
+        layers = validate_layers(read_layers(real_render_layers(640, 480)))
+        source = "layers of a real render"
+    except Exception as err:  # noqa: BLE001 - report and fall back
+        print(f"no real render layers ({err}); using stick-hand layers", flush=True)
+    with ShardWriter(root / RAW_DIR, "shard-000000") as writer:
+        for i in range(samples):
+            sample = make_sample(i, 0, 640, 480, raw=True)
+            if layers is not None:  # the stick sample's annotation, the real render's layers
+                sample["layers.npz"] = encode_npz(dict(layers), f"{sample['__key__']}.layers.npz")
+            writer.write(sample)
+    write_manifest(root, {"generator": "bench_train", "samples": samples, "width": 640, "height": 480}, 0,
+                   {"complete": True})  # fmt: skip
+    return root, source
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--repeats", type=int, default=10, help="timed forward passes per network")
@@ -90,9 +179,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--quick", action="store_true", help="fewer timed passes (for make bench)")
     p.add_argument("--full", action="store_true", help="the default numbers of passes")
+    p.add_argument("--composite-samples", type=int, default=256, help="timed on-the-fly composites")
+    p.add_argument("--composite-warmup", type=int, default=16, help="untimed composites first")
+    p.add_argument("--raw-samples", type=int, default=16, help="raw-layer samples in the shard")
     a = p.parse_args(argv)
     if a.quick:
         a.repeats = min(a.repeats, 5)
+        a.composite_samples = min(a.composite_samples, 64)
+        a.composite_warmup = min(a.composite_warmup, 8)
     torch.set_num_threads(a.threads)
     torch.manual_seed(0)
     print(
@@ -128,11 +222,30 @@ def main(argv: list[str] | None = None) -> int:
             figure(f"{task}_train_samples_per_s_b{bs}", rates[task, "train"], "samples/s")
             figure(f"{task}_loader_samples_per_s_per_worker", rates[task, "loader"], "samples/s")
             figure(f"{task}_loader_over_train", rates[task, "loader"] / rates[task, "train"], "x")
-        # render once, composite many: raw layers through generator.compositing.compositor in the loader
-        raw = write_stick_dataset(Path(tmp) / "raw", samples=8, shard_size=8, raw=True)
-        cfg = from_dict(HALNetConfig, {"data": {"train": [str(raw)], "composite": True}})
-        rates["composite"] = loader_rate(FrameDataset(cfg.data.train, "halnet", cfg, train=True), 8)
+        # render once, composite many: raw layers through generator.compositing.compositor in the
+        # loader, with the production bank (the asset catalogue's textures, skins and backgrounds)
+        raw, layers_from = write_raw_dataset(Path(tmp) / "raw", a.raw_samples)
+        bank_dirs = asset_bank_folders()
+        cfg = from_dict(HALNetConfig, {"data": {"train": [str(raw)], "composite": True, **bank_dirs}})
+        cds = FrameDataset(cfg.data.train, "halnet", cfg, train=True)
+        from generator.compositing.bank import AugmentationBank
+
+        bank = AugmentationBank.from_folders(**bank_dirs)  # what the loader's hook draws from
+        sizes = f"{len(bank.textures)} textures, {len(bank.skins)} skins, {len(bank.backgrounds)} backgrounds"
+        per = sample_times(cds, a.composite_samples, a.composite_warmup)
+        rates["composite"] = len(per) / sum(per)
+        q = statistics.quantiles(per, n=10)
+        print(
+            f"halnet compositing on the fly ({layers_from}, 640x480, real asset bank: {sizes}), one worker, "
+            f"{len(per)} samples after {a.composite_warmup} warm-up: {rates['composite']:.2f} samples/s; "
+            f"per sample median {1000 * statistics.median(per):.0f} ms, p10 {1000 * q[0]:.0f}, "
+            f"p90 {1000 * q[-1]:.0f}, min {1000 * min(per):.0f}, max {1000 * max(per):.0f} ms",
+            flush=True,
+        )
         figure("halnet_composite_loader_samples_per_s_per_worker", rates["composite"], "samples/s")
+        figure("halnet_composite_loader_ms_per_sample_median", 1000 * statistics.median(per), "ms")
+        figure("halnet_composite_loader_ms_per_sample_p10", 1000 * q[0], "ms")
+        figure("halnet_composite_loader_ms_per_sample_p90", 1000 * q[-1], "ms")
         figure("halnet_composite_loader_over_train", rates["composite"] / rates["halnet", "train"], "x")
     print(f"load average at the end {os.getloadavg()} (other processes on the machine slow every figure)")
     for threads, lat in lat_by_threads.items():
