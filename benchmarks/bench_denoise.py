@@ -9,7 +9,8 @@ without denoising as the reference. Per variant: CPU-s of the steady render (the
 frame; the first also loads kernels and builds the BVH) and the PSNR of the combined image on the
 hand's pixels against the reference (linear values clipped to [0, 1]). The undenoised PSNR at the
 standard preset's CPU time is interpolated (in log time) between the undenoised variants: the
-denoiser pays for itself when the standard preset's PSNR is higher.
+denoiser pays for itself when the standard preset's PSNR is higher. Cheaper settings: the same
+preset denoised at 4, 8 and 12 samples, against the standard's PSNR.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ from generator.render.launcher import run_render_job  # noqa: E402
 from generator.scene.spec import save_spec  # noqa: E402
 
 UNDENOISED = (16, 32, 64, 128)
+CHEAPER = (4, 8, 12)
+"""Denoised sample counts below the standard preset's 16: the cheaper settings searched."""
 
 
 def figure(name: str, value: float, unit: str) -> None:
@@ -90,6 +93,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"undenoised {s} samples: {t:.2f} CPU-s, PSNR {points[-1][1]:.2f} dB")
         points.sort()
         p_same = at_time(points, t_std)
+        for s in CHEAPER:
+            t, lay = render(tmp / f"den{s}", res, samples=s)
+            q = psnr(lay["combined"], ref["combined"], mask)
+            print(f"denoised {s} samples: {t:.2f} CPU-s ({t / t_std:.2f}x standard), PSNR {q:.2f} dB "
+                  f"({q - p_std:+.2f} dB against standard)")  # fmt: skip
+            figure(f"denoise_{s}_samples_{res[0]}x{res[1]}_psnr", q, "dB")
+            figure(f"denoise_{s}_samples_{res[0]}x{res[1]}_cpu_s", t, "s")
         tag = f"{res[0]}x{res[1]}"
         figure(f"denoise_standard_{tag}_cpu_s", t_std, "s")
         figure(f"denoise_standard_{tag}_psnr", p_std, "dB")
