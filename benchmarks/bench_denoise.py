@@ -10,7 +10,8 @@ frame; the first also loads kernels and builds the BVH) and the PSNR of the comb
 hand's pixels against the reference (linear values clipped to [0, 1]). The undenoised PSNR at the
 standard preset's CPU time is interpolated (in log time) between the undenoised variants: the
 denoiser pays for itself when the standard preset's PSNR is higher. Cheaper settings: the same
-preset denoised at 4, 8 and 12 samples, against the standard's PSNR.
+preset denoised at 4, 8 and 12 samples, and at 16 with the guides' prefilter Fast or None
+(`render.denoise_prefilter`), against the standard's PSNR.
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ from generator.scene.spec import save_spec  # noqa: E402
 UNDENOISED = (16, 32, 64, 128)
 CHEAPER = (4, 8, 12)
 """Denoised sample counts below the standard preset's 16: the cheaper settings searched."""
+PREFILTERS = ("Fast", "None")
+"""OIDN guide prefilters other than the standard preset's Accurate."""
 
 
 def figure(name: str, value: float, unit: str) -> None:
@@ -93,6 +96,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"undenoised {s} samples: {t:.2f} CPU-s, PSNR {points[-1][1]:.2f} dB")
         points.sort()
         p_same = at_time(points, t_std)
+        for prefilter in PREFILTERS:
+            t, lay = render(tmp / f"pre{prefilter}", res, denoise_prefilter=prefilter)
+            q = psnr(lay["combined"], ref["combined"], mask)
+            print(f"standard with prefilter {prefilter}: {t:.2f} CPU-s ({t / t_std:.2f}x standard), "
+                  f"PSNR {q:.2f} dB ({q - p_std:+.2f} dB against standard)")  # fmt: skip
+            figure(f"denoise_prefilter_{prefilter.lower()}_{res[0]}x{res[1]}_psnr", q, "dB")
+            figure(f"denoise_prefilter_{prefilter.lower()}_{res[0]}x{res[1]}_cpu_s", t, "s")
         for s in CHEAPER:
             t, lay = render(tmp / f"den{s}", res, samples=s)
             q = psnr(lay["combined"], ref["combined"], mask)

@@ -221,8 +221,9 @@ class BuiltScene:
                     rig.color_from_depth,
                 )
         r = spec.render
-        denoise = PRESETS[r.preset] if r.denoise else None
-        self.outputs = Outputs(scene, denoise=denoise, exr_half=r.exr_half, raw_preview=r.raw_preview)
+        self.outputs = Outputs(
+            scene, denoise=r.denoise_settings(), exr_half=r.exr_half, raw_preview=r.raw_preview
+        )
 
     def _arm_vertices(self, t: int) -> np.ndarray:
         return arm.arm_vertices(self.hand_frames[t], self.elbows[t], self.shoulder, self.arm_shape)

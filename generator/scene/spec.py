@@ -203,6 +203,9 @@ class RenderSpec:
     """0 = the preset's samples."""
     denoise: bool = True
     """OpenImageDenoise on the combined image and on the diffuse/glossy light layers."""
+    denoise_prefilter: str = field(default="", metadata=dict(choices=("", "None", "Fast", "Accurate")))
+    """"" = the preset's; else OIDN's guide prefilter for every denoise pass (benchmarks/bench_denoise.py
+    measures what each costs and keeps)."""
     engine: str = field(default="cycles", metadata=dict(choices=("cycles",)))
     device: str = field(default="auto", metadata=dict(choices=("auto", "cpu", "gpu")))
     threads: int = field(default=0, metadata=dict(min=0, max=1024))
@@ -226,6 +229,16 @@ class RenderSpec:
 
     def resolved_samples(self) -> int:
         return self.samples or PRESETS[self.preset]["samples"]
+
+    def denoise_settings(self) -> dict | None:
+        """The OIDN settings of every denoise pass (None: no denoising): the preset's, with the
+        prefilter overridden where `denoise_prefilter` is set."""
+        if not self.denoise:
+            return None
+        return {
+            **PRESETS[self.preset],
+            **({"denoise_prefilter": self.denoise_prefilter} if self.denoise_prefilter else {}),
+        }
 
 
 @dataclass
