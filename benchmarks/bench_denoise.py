@@ -28,6 +28,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from generator.dataset.colorspace import encode_srgb8  # noqa: E402
 from generator.render.demo import demo_spec  # noqa: E402
 from generator.render.exr import read_layers  # noqa: E402
 from generator.render.launcher import run_render_job  # noqa: E402
@@ -73,20 +74,37 @@ def at_time(points: list[tuple[float, float]], t: float) -> float:
     return points[-1][1]
 
 
+def _saver(folder: Path | None, res):
+    """save(name, layers): the combined image as an sRGB PNG in `folder` (nothing when None)."""
+    import cv2
+
+    def save(name: str, layers: dict) -> None:
+        if folder is not None:
+            folder.mkdir(parents=True, exist_ok=True)
+            rgb = encode_srgb8(np.clip(layers["combined"], 0, 1))
+            cv2.imwrite(str(folder / f"denoise_{name}_{res[0]}x{res[1]}.png"), rgb[..., ::-1])
+
+    return save
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--resolution", type=int, nargs=2, default=(320, 240))
     p.add_argument("--reference", type=int, default=1024, help="samples of the undenoised reference")
     p.add_argument("--quick", action="store_true", help="reference at 256 samples (for make bench)")
+    p.add_argument("--save", type=Path, help="write the renders as sRGB PNGs here")
     a = p.parse_args(argv)
     ref_samples = min(a.reference, 256) if a.quick else a.reference
     res = tuple(a.resolution)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         _, ref = render(tmp / "ref", res, samples=ref_samples, denoise=False)
+        save = _saver(a.save, res)
+        save("reference", ref)
         mask = ref["mask_hand"]
         t_std, std = render(tmp / "std", res)
         p_std = psnr(std["combined"], ref["combined"], mask)
+        save("standard", std)
         print(f"{res[0]}x{res[1]}, reference {ref_samples} samples undenoised, {int(mask.sum())} hand pixels")
         print(f"standard (16 samples + denoising): {t_std:.2f} CPU-s, PSNR {p_std:.2f} dB")
         points = []
@@ -99,6 +117,7 @@ def main(argv: list[str] | None = None) -> int:
         for prefilter in PREFILTERS:
             t, lay = render(tmp / f"pre{prefilter}", res, denoise_prefilter=prefilter)
             q = psnr(lay["combined"], ref["combined"], mask)
+            save(f"prefilter_{prefilter.lower()}", lay)
             print(f"standard with prefilter {prefilter}: {t:.2f} CPU-s ({t / t_std:.2f}x standard), "
                   f"PSNR {q:.2f} dB ({q - p_std:+.2f} dB against standard)")  # fmt: skip
             figure(f"denoise_prefilter_{prefilter.lower()}_{res[0]}x{res[1]}_psnr", q, "dB")
