@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
 import sys
 import tempfile
 from pathlib import Path
@@ -27,6 +26,9 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from bench_render import render_timings  # noqa: E402
 
 from generator.dataset.colorspace import encode_srgb8  # noqa: E402
 from generator.render.demo import demo_spec  # noqa: E402
@@ -50,7 +52,7 @@ def render(folder: Path, resolution, **render) -> tuple[float, dict]:
     spec = demo_spec(folder, frames=2, resolution=resolution, preset="standard",
                      camera_names=("head_centre",), **render)  # fmt: skip
     out = run_render_job(save_spec(spec, folder / "spec.json"), [])
-    cpu = [float(c) for c in re.findall(r"^TIMING frame \S+ \S+ [\d.]+ ([\d.]+)$", out, re.M)]
+    cpu = [c for _, c in render_timings(out)]
     exrs = sorted(Path(spec.output).rglob("*.exr"))
     if len(cpu) < 2 or len(exrs) < 2:
         raise RuntimeError(f"{folder}: expected two renders, got {len(cpu)} timings and {len(exrs)} EXRs")

@@ -54,6 +54,13 @@ def figure(name: str, value: float, unit: str) -> None:
     print(f"FIGURE {name} {value:.4g} {unit}", flush=True)
 
 
+def render_timings(output: str) -> list[tuple[float, float]]:
+    """(wall, cpu) seconds of every render a job's output reports (`TIMING frame` lines)."""
+    return [
+        (float(a), float(b)) for a, b in re.findall(r"^TIMING frame \S+ \S+ ([\d.]+) ([\d.]+)$", output, re.M)
+    ]
+
+
 def job(spec, folder: Path, extra=()) -> dict:
     """Run one job: wall and CPU seconds of the process, build and per-render (wall, cpu), RSS trace."""
     path = save_spec(spec, folder / f"spec_{time.monotonic_ns()}.json")
@@ -63,9 +70,7 @@ def job(spec, folder: Path, extra=()) -> dict:
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    renders = [
-        (float(a), float(b)) for a, b in re.findall(r"^TIMING frame \S+ \S+ ([\d.]+) ([\d.]+)$", output, re.M)
-    ]
+    renders = render_timings(output)
     rss = [int(m) for m in re.findall(r"^RSS \d+ (\d+)$", output, re.M)]
     build = tuple(map(float, re.search(r"^TIMING build ([\d.]+) ([\d.]+)$", output, re.M).groups()))
     return {"wall": wall, "cpu": cpu, "build": build, "renders": renders, "rss": rss}

@@ -53,14 +53,18 @@ def latencies_ms(models: dict, repeats: int) -> dict:
     return {name: 1000 * statistics.median(v) for name, v in times.items()}
 
 
-def train_rate(task: str, cfg, batch: dict, steps: int) -> float:
-    """Samples/s of full training steps (forward, all losses, backward, AdaDelta) on a fixed batch."""
+def train_rate(task: str, cfg, batch: dict, steps: int, device: torch.device | None = None) -> float:
+    """Samples/s of full training steps (forward, all losses, backward, AdaDelta) on a fixed batch,
+    on `device` (default: the CPU), after one untimed step."""
     mod = train_halnet if task == "halnet" else train_jornet
     from training.models import build_model
 
-    model = build_model(task, cfg).train()
+    device = device or torch.device("cpu")
+    batch = {k: v.to(device) if torch.is_tensor(v) else v for k, v in batch.items()}
+    model = build_model(task, cfg).train().to(device)
     opt = make_optimizer(model, cfg.optim)
     weights = mod.phases(cfg)[0].weights
+    sync = torch.cuda.synchronize if device.type == "cuda" else (lambda: None)
 
     def step():
         loss, _ = mod.compute_loss(model, batch, weights)
@@ -69,9 +73,11 @@ def train_rate(task: str, cfg, batch: dict, steps: int) -> float:
         opt.step()
 
     step()
+    sync()
     t = time.perf_counter()
     for _ in range(steps):
         step()
+    sync()
     return steps * len(batch["input"]) / (time.perf_counter() - t)
 
 

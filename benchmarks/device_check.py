@@ -19,24 +19,24 @@ import argparse
 import re
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import torch
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+import bench_render  # noqa: E402
+import bench_train  # noqa: E402
 
 from generator.config import from_dict  # noqa: E402
 from generator.render.demo import demo_spec  # noqa: E402
 from generator.render.launcher import BlenderJobError, run_render_job  # noqa: E402
 from generator.scene.spec import save_spec  # noqa: E402
-from training import train_halnet, train_jornet  # noqa: E402
 from training.config import HALNetConfig, JORNetConfig  # noqa: E402
 from training.data.datasets import FrameDataset  # noqa: E402
 from training.data.stick_shards import write_stick_dataset  # noqa: E402
-from training.engine import make_optimizer  # noqa: E402
-from training.models import build_model  # noqa: E402
 
 PAPER_ITERATIONS, PAPER_BATCH = 45_000, 16
 
@@ -57,7 +57,7 @@ def render_seconds(device: str, frames: int, folder: Path) -> tuple[float, float
         why = next((ln for ln in lines if "sees no" in ln), lines[-1] if lines else "")
         print(f"render on {device}: not available ({why.strip()[:200]})")
         return None
-    times = [float(w) for w in re.findall(r"^TIMING frame \S+ \S+ ([\d.]+) [\d.]+$", out, re.M)]
+    times = [w for w, _ in bench_render.render_timings(out)]
     used = re.search(r"^DEVICE (.+)$", out, re.M)
     print(f"render on {device}: Cycles used {used.group(1) if used else '?'}, renders {times}")
     steady = sorted(times[1:]) or times
@@ -65,31 +65,12 @@ def render_seconds(device: str, frames: int, folder: Path) -> tuple[float, float
 
 
 def train_rate(task: str, device: torch.device, steps: int, data: Path) -> float:
-    """Samples/s of full training steps at batch 16 on `device` (after one untimed step)."""
+    """Samples/s of full training steps at batch 16 on `device` (bench_train's step)."""
     cls = HALNetConfig if task == "halnet" else JORNetConfig
-    mod = train_halnet if task == "halnet" else train_jornet
     cfg = from_dict(cls, {"data": {"train": [str(data)]}})
     ds = FrameDataset(cfg.data.train, task, cfg, train=True)
     batch = torch.utils.data.default_collate([ds[i % len(ds)] for i in range(PAPER_BATCH)])
-    batch = {k: v.to(device) if torch.is_tensor(v) else v for k, v in batch.items()}
-    model = build_model(task, cfg).train().to(device)
-    opt = make_optimizer(model, cfg.optim)
-    weights = mod.phases(cfg)[0].weights
-
-    def step():
-        loss, _ = mod.compute_loss(model, batch, weights)
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-
-    step()
-    sync = torch.cuda.synchronize if device.type == "cuda" else (lambda: None)
-    sync()
-    t = time.perf_counter()
-    for _ in range(steps):
-        step()
-    sync()
-    return steps * PAPER_BATCH / (time.perf_counter() - t)
+    return bench_train.train_rate(task, cfg, batch, steps, device)
 
 
 def main(argv: list[str] | None = None) -> int:
