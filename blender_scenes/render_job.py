@@ -13,8 +13,9 @@ Per (frame, camera) it writes, in the spec's output folder,
 
 first into `{out}/{camera}/.partial/`, renamed into place only when both files are complete. A
 failure prints `render_job: SPEC: reason` on stderr, removes the partial files and exits 1.
-Timing lines (`TIMING build wall_s cpu_s`, `TIMING frame t camera wall_s cpu_s`; CPU time of all
-threads, which a loaded machine disturbs less than wall time) and the peak RSS after each render
+Timing lines (`TIMING build wall_s cpu_s`, `TIMING frame t camera wall_s cpu_s`, at the end
+`TIMING job wall_s cpu_s` of the whole process; CPU time of all threads, which a loaded machine
+disturbs less than wall time) and the peak RSS after each render
 (`RSS renders KiB`) go to stdout for the benchmark.
 """
 
@@ -22,10 +23,13 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import sys
 import time
 from pathlib import Path
+
+START = time.perf_counter()
 
 if __package__ in (None, ""):  # run as a script (blender -P): make the repository importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -56,13 +60,59 @@ def check_inputs(spec) -> None:
 
 def peak_rss_kb() -> int:
     """Peak resident set size of this process so far (KiB; Linux ru_maxrss)."""
-    import resource
-
     return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
 def frame_stem(frame: int) -> str:
     return f"{frame:06d}"
+
+
+def set_window(scene, window: tuple[int, int, int, int] | None) -> None:
+    """Render only `window` (x0, y0, x1, y1; None: the whole frame) and name it in the EXR's Note
+    (`generator.dataset.layers.window_note`)."""
+    from generator.dataset.layers import window_note
+
+    r = scene.render
+    r.use_border = r.use_crop_to_border = window is not None
+    r.use_stamp_note = window is not None  # stamp metadata go into the EXR header, not the pixels
+    if window is None:
+        return
+    w, h = r.resolution_x, r.resolution_y
+    x0, y0, x1, y1 = window
+    # Blender's border is in fractions of the frame from the bottom-left, and it truncates
+    # fraction x size to whole pixels: a quarter pixel inside keeps float rounding off the edge
+    r.border_min_x, r.border_max_x = (x0 + 0.25) / w, min(1.0, (x1 + 0.25) / w)
+    r.border_min_y, r.border_max_y = (h - y1 + 0.25) / h, min(1.0, (h - y0 + 0.25) / h)
+    r.stamp_note_text = window_note(window, w, h)
+
+
+def pad_preview(path: Path, window: tuple[int, int, int, int], width: int, height: int) -> None:
+    """Put a cropped raw preview PNG back into its full frame of SynthHands green, in place."""
+    import bpy
+    import numpy as np
+
+    from generator.dataset.layers import CHROMA_RGB
+
+    crop = bpy.data.images.load(str(path))
+    cw, ch = crop.size
+    x0, y0, x1, y1 = window
+    if (cw, ch) != (x1 - x0, y1 - y0):
+        raise RuntimeError(
+            f"{path.name}: Blender rendered {cw}x{ch}, its window {window} is {x1 - x0}x{y1 - y0}"
+        )
+    pixels = np.empty(cw * ch * 4, np.float32)
+    crop.pixels.foreach_get(pixels)
+    bpy.data.images.remove(crop)
+    full = np.empty((height, width, 4), np.float32)
+    full[..., :3] = np.asarray(CHROMA_RGB, np.float32) / 255.0
+    full[..., 3] = 1.0
+    full[height - y1 : height - y0, x0:x1] = pixels.reshape(ch, cw, 4)  # Blender's rows run bottom-up
+    image = bpy.data.images.new("raw_preview", width, height, alpha=False)
+    image.pixels.foreach_set(full.ravel())
+    image.filepath_raw = str(path)
+    image.file_format = "PNG"
+    image.save()
+    bpy.data.images.remove(image)
 
 
 def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persistent: bool = True) -> int:
@@ -98,6 +148,8 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
                 built.scene.frame_current = frame
                 built.scene.cycles.seed = render_seed(spec.seed, frame, ci)
                 built.outputs.point_to(str(partial), stem)
+                window = built.content_window(camera) if spec.render.crop else None
+                set_window(built.scene, window)
                 bpy.ops.render.render(write_still=False)
                 produced = [(partial / f"{stem}.exr", out / name / f"{stem}.exr")]
                 if spec.render.raw_preview:
@@ -105,6 +157,8 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
                 for src, _ in produced:
                     if not src.is_file() or src.stat().st_size == 0:
                         raise RuntimeError(f"Blender wrote no {src.name} for frame {frame}, camera {label}")
+                if window is not None and spec.render.raw_preview:
+                    pad_preview(produced[1][0], window, *spec.resolution())
                 for src, dst in produced:
                     os.replace(src, dst)
                 count += 1
@@ -129,6 +183,9 @@ def main(argv: list[str] | None = None) -> int:
         check_inputs(spec)
         cams = [c for c in args.cameras.split(",") if c] or None
         n = render_all(spec, args.frames, cams, persistent=not args.no_persistent)
+        usage = resource.getrusage(resource.RUSAGE_SELF)  # the whole job: Blender's start included
+        cpu = usage.ru_utime + usage.ru_stime
+        print(f"TIMING job {time.perf_counter() - START:.4f} {cpu:.4f}", flush=True)
         print(f"render_job: {args.spec}: rendered {n} (frame, camera) pairs into {spec.output}", flush=True)
         return 0
     except Exception as err:  # one clear line naming the spec and the reason; no traceback noise

@@ -23,6 +23,12 @@ from generator.scene import arm
 from generator.scene.spec import PRESETS, SceneSpec, arm_geometry, hand_frames, object_world_poses
 
 GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")
+CROP_MARGIN_PX = 16
+"""Empty pixels kept around the geometry's projected box in a cropped render (`RenderSpec.crop`):
+the pixel filter reaches 1.5 px, and OpenImageDenoise's result near the edge of its image depends
+on what lies beyond it, so 16 px of empty film keep it as in a full frame (docs/render.md)."""
+NEAR_M = 0.01
+"""The cameras' near clipping distance (m): Cycles draws nothing nearer."""
 
 
 def reset():
@@ -211,15 +217,20 @@ class BuiltScene:
             materials.assign(self.object, mat)
             self.object.pass_index = PASS_INDEX["object"]
         self.cameras, self.color_cameras = {}, {}
+        self.view_K: dict[str, np.ndarray] = {}  # camera object name -> K (3, 3)
+        self.view_E: dict[str, np.ndarray] = {}  # camera object name -> world -> camera (4, 4), this frame
         width, height = spec.resolution()
         for cam in spec.cameras:
             self.cameras[cam.name] = _camera(scene, cam.name, cam.intrinsics, width, height)
+            self.view_K[cam.name] = cam.K()
             if spec.render.color_camera:
                 rig = Rig.sr300(width, height, depth=Intrinsics(*cam.intrinsics, width, height))
                 self.color_cameras[cam.name] = (
                     _camera(scene, f"{cam.name}.color", rig.color.params, width, height),
                     rig.color_from_depth,
                 )
+                self.view_K[f"{cam.name}.color"] = rig.color.K
+        self._vertices = None
         r = spec.render
         self.outputs = Outputs(
             scene, denoise=r.denoise_settings(), exr_half=r.exr_half, raw_preview=r.raw_preview
@@ -240,10 +251,68 @@ class BuiltScene:
         for cam in self.spec.cameras:
             E = cam.extrinsics_array[t]
             self.cameras[cam.name].matrix_world = Matrix(blender_camera_matrix(E.tolist()))
+            self.view_E[cam.name] = E
             if cam.name in self.color_cameras:
                 obj, color_from_depth = self.color_cameras[cam.name]
                 obj.matrix_world = Matrix(blender_camera_matrix((color_from_depth @ E).tolist()))
+                self.view_E[obj.name] = color_from_depth @ E
+        self._vertices = None
         return joints
+
+    def world_meshes(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per rendered mesh (hand as posed, arm, object) this frame: vertices in world (N, 3)
+        and edges (E, 2) as vertex indices."""
+        if self._vertices is None:
+            depsgraph = bpy.context.evaluated_depsgraph_get()
+            self._vertices = []
+            for obj in (self.rig.mesh, self.forearm, self.object):
+                if obj is None:
+                    continue
+                evaluated = obj.evaluated_get(depsgraph)
+                mesh = evaluated.to_mesh()
+                co = np.empty(len(mesh.vertices) * 3, np.float32)
+                mesh.vertices.foreach_get("co", co)
+                edges = np.empty(len(mesh.edges) * 2, np.int32)
+                mesh.edges.foreach_get("vertices", edges)
+                M = np.array(evaluated.matrix_world)
+                evaluated.to_mesh_clear()
+                world = co.reshape(-1, 3).astype(np.float64) @ M[:3, :3].T + M[:3, 3]
+                self._vertices.append((world, edges.reshape(-1, 2)))
+        return self._vertices
+
+    def content_window(self, camera) -> tuple[int, int, int, int] | None:
+        """(x0, y0, x1, y1) pixels (top-left origin, exclusive ends) holding everything `camera`
+        sees of this frame: `CROP_MARGIN_PX` around the projected box of what lies beyond the
+        camera's near plane, clipped to the frame; None when that is the whole frame.
+
+        What Cycles draws of a triangle is the part beyond the near plane, a polygon whose corners
+        are the triangle's corners beyond it and the points where its edges cross it, so the box
+        of those points' projections holds it."""
+        E, K = self.view_E[camera.name], self.view_K[camera.name]
+        w, h = self.spec.resolution()
+        points = []
+        for vertices, edges in self.world_meshes():
+            p = vertices @ E[:3, :3].T + E[:3, 3]
+            front = p[:, 2] > NEAR_M
+            points.append(p[front])
+            a, b = p[edges[:, 0]], p[edges[:, 1]]
+            crossing = front[edges[:, 0]] != front[edges[:, 1]]
+            a, b = a[crossing], b[crossing]
+            t = (NEAR_M - a[:, 2:]) / (b[:, 2:] - a[:, 2:])
+            on_plane = a + t * (b - a)
+            on_plane[:, 2] = NEAR_M
+            points.append(on_plane)
+        p = np.concatenate(points)
+        if len(p) == 0:  # nothing beyond the near plane: the smallest window there is
+            return (0, 0, 1, 1)
+        uv = (p[:, :2] / p[:, 2:]) * (K[0, 0], K[1, 1]) + (K[0, 2], K[1, 2])
+        # pixel (i, j) covers [i - 0.5, i + 0.5] (OpenCV centres at integers)
+        x0, y0 = np.floor(uv.min(0) + 0.5).astype(int) - CROP_MARGIN_PX
+        x1, y1 = np.ceil(uv.max(0) + 0.5).astype(int) + CROP_MARGIN_PX
+        x0, y0, x1, y1 = max(0, int(x0)), max(0, int(y0)), min(w, int(x1)), min(h, int(y1))
+        if x1 <= x0 or y1 <= y0:  # all of it outside the frame
+            return (0, 0, 1, 1)
+        return None if (x0, y0, x1, y1) == (0, 0, w, h) else (x0, y0, x1, y1)
 
 
 def _camera(scene, name: str, intrinsics, width: int, height: int):
@@ -252,7 +321,7 @@ def _camera(scene, name: str, intrinsics, width: int, height: int):
     lens = blender_lens(intrinsics, width, height)
     for key in ("lens", "sensor_width", "sensor_height", "sensor_fit", "shift_x", "shift_y"):
         setattr(data, key, lens[key])
-    data.clip_start, data.clip_end = 0.01, 20.0
+    data.clip_start, data.clip_end = NEAR_M, 20.0
     obj = bpy.data.objects.new(name, data)
     scene.collection.objects.link(obj)
     return obj

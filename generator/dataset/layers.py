@@ -101,6 +101,32 @@ LAYER_SPEC: dict[str, tuple[tuple[int, ...], str]] = {
 LAYER_NAMES: tuple[str, ...] = tuple(LAYER_SPEC)
 RGB_LAYERS = ("combined", "albedo", "diffuse_light", "glossy_color", "glossy_light", "emission")
 
+WINDOW_NOTE = "synthhands_window"
+"""A render may cover only a window of the frame (`RenderSpec.crop`: the box of the geometry's
+projection and a margin; nothing is rendered outside it). Its EXR then holds just the window, and
+the header's `Note` says where it lies: `synthhands_window X0 Y0 X1 Y1 WIDTH HEIGHT` (pixels,
+top-left origin, X1/Y1 exclusive, the full frame's size). Readers put it back into the frame with
+every layer empty (0) outside; an EXR without the note is the whole frame."""
+
+
+def window_note(window: tuple[int, int, int, int], width: int, height: int) -> str:
+    """The EXR `Note` of a render of `window` (x0, y0, x1, y1) in a `width` x `height` frame."""
+    return " ".join(map(str, (WINDOW_NOTE, *window, width, height)))
+
+
+def parse_window_note(note: str, where: str) -> tuple[tuple[int, int, int, int], int, int]:
+    """(window (x0, y0, x1, y1), width, height) of a `window_note`; LayerError naming `where`."""
+    parts = note.split()
+    try:
+        if parts[0] != WINDOW_NOTE or len(parts) != 7:
+            raise ValueError
+        x0, y0, x1, y1, w, h = map(int, parts[1:])
+    except (ValueError, IndexError):
+        raise LayerError(f"{where}: cannot read the render window from Note {note!r}") from None
+    if not (0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h):
+        raise LayerError(f"{where}: render window {x0, y0, x1, y1} lies outside the {w}x{h} frame")
+    return (x0, y0, x1, y1), w, h
+
 
 class LayerError(ValueError):
     """Render layers are missing, unreadable or break the contract; the message names the layer."""

@@ -220,6 +220,7 @@ def make_scene_spec(ctx: BuildContext, config: BuildConfig, plan: planning.Scene
             device=r.device,
             threads=r.threads or ctx.render_threads,
             color_camera=r.color_camera,
+            raw_preview=False,  # a build composites from the EXRs; the previews would be deleted unread
         ),
     )
     return spec, motion, frames

@@ -3,8 +3,8 @@
 `read_layers(path)` returns exactly the layers of `generator.dataset.layers` (float32 / bool):
 Blender's no-geometry depth (about 1e10) becomes 0, normals are renormalised where edge pixels
 average them with empty background, masks come from the object-index pass (`PASS_INDEX`).
-Recombination holds to half-float precision without denoising; docs/render.md gives the denoised
-tolerance.
+A windowed render (`RenderSpec.crop`) is put back into its full frame. Recombination holds to
+half-float precision without denoising; docs/render.md gives the denoised tolerance.
 """
 
 from __future__ import annotations
@@ -14,7 +14,15 @@ from pathlib import Path
 import numpy as np
 
 from generator.dataset.colorspace import encode_srgb8
-from generator.dataset.layers import LAYER_NAMES, PART_ARM, PASS_INDEX, RGB_LAYERS, LayerError
+from generator.dataset.layers import (
+    LAYER_NAMES,
+    PART_ARM,
+    PASS_INDEX,
+    RGB_LAYERS,
+    WINDOW_NOTE,
+    LayerError,
+    parse_window_note,
+)
 
 INVALID_DEPTH_ABOVE = 1e5
 """Depth beyond this many metres is Blender's 'no geometry' value (about 1e10): becomes 0."""
@@ -31,9 +39,27 @@ def _channels(path: Path) -> dict[str, np.ndarray]:
         for part in f.parts:
             for name, ch in part.channels.items():
                 out[name] = np.asarray(ch.pixels)
-        return out
+        note = f.parts[0].header.get("Note", "")
     except Exception as err:  # OpenEXR raises plain exceptions for truncated files
         raise LayerError(f"{path}: cannot read EXR: {err}") from None
+    return _into_frame(out, note, path) if note.startswith(WINDOW_NOTE) else out
+
+
+def _into_frame(ch: dict[str, np.ndarray], note: str, path: Path) -> dict[str, np.ndarray]:
+    """The channels of a windowed render (`layers.WINDOW_NOTE`) put back into the full frame,
+    0 (no geometry, no light, no coverage) outside the window."""
+    (x0, y0, x1, y1), w, h = parse_window_note(note, str(path))
+    out = {}
+    for name, a in ch.items():
+        if a.shape[:2] != (y1 - y0, x1 - x0):
+            raise LayerError(
+                f"{path}: channel {name!r} is {a.shape[1]}x{a.shape[0]}, "
+                f"its render window {x0, y0, x1, y1} is {x1 - x0}x{y1 - y0}"
+            )
+        full = np.zeros((h, w) + a.shape[2:], a.dtype)
+        full[y0:y1, x0:x1] = a
+        out[name] = full
+    return out
 
 
 def _get(ch: dict, path: Path, name: str) -> np.ndarray:

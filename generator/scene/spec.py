@@ -35,15 +35,16 @@ PRESETS: dict[str, dict] = {
     "standard": {
         "samples": 16,
         "max_bounces": 8,
-        "denoise_prefilter": "Accurate",
+        "denoise_prefilter": "Fast",
         "denoise_quality": "Balanced",
     },
     "high": {"samples": 128, "max_bounces": 12, "denoise_prefilter": "Accurate", "denoise_quality": "High"},
 }
 """Quality presets: Cycles samples per pixel, light-path bounces, and the OpenImageDenoise settings
 used (when `RenderSpec.denoise`) on the combined image and on the light layers. Prefiltering the
-albedo/normal guides ("Accurate") costs about 0.8 CPU-s per render at 320x240, more than 4 samples
-of path tracing, so draft prefilters "Fast". `RenderSpec.samples` > 0 overrides the samples."""
+combined image's albedo/normal guides "Accurate" costs more than 4 samples of path tracing and
+gave no better image than "Fast" (`benchmarks/bench_denoise.py`, docs/render.md), so draft and
+standard prefilter "Fast". `RenderSpec.samples` > 0 overrides the samples."""
 
 
 def _as_array(values, key: str) -> np.ndarray:
@@ -210,6 +211,12 @@ class RenderSpec:
     device: str = field(default="auto", metadata=dict(choices=("auto", "cpu", "gpu")))
     threads: int = field(default=0, metadata=dict(min=0, max=1024))
     """CPU threads for Cycles; 0 = all cores."""
+    crop: bool = True
+    """Render only the window of the frame that the hand, arm and object project into (plus
+    `blender_scenes.scene.CROP_MARGIN_PX`): the film is transparent, so nothing else is there, and
+    the denoisers, the compositor graph and the EXR writer then work on the window alone (about
+    0.6x a full frame's CPU at 640x480; docs/render.md). The EXR holds the window
+    (`generator.dataset.layers.WINDOW_NOTE`); readers and the raw preview give the full frame."""
     exr_half: bool = True
     """Colour layers as half floats (depth, normals, UV and masks stay float32)."""
     raw_preview: bool = True

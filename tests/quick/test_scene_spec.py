@@ -118,10 +118,10 @@ def test_input_files_lists_every_asset():
 
 def test_denoise_prefilter_overrides_only_the_prefilter():
     data = spec_to_dict(make_spec())
-    assert spec_from_dict(data).render.denoise_settings()["denoise_prefilter"] == "Accurate"  # standard
-    data["render"]["denoise_prefilter"] = "Fast"
+    assert spec_from_dict(data).render.denoise_settings()["denoise_prefilter"] == "Fast"  # standard
+    data["render"]["denoise_prefilter"] = "Accurate"
     settings = spec_from_dict(data).render.denoise_settings()
-    assert settings["denoise_prefilter"] == "Fast" and settings["denoise_quality"] == "Balanced"
+    assert settings["denoise_prefilter"] == "Accurate" and settings["denoise_quality"] == "Balanced"
     data["render"]["denoise"] = False
     assert spec_from_dict(data).render.denoise_settings() is None
     data["render"]["denoise_prefilter"] = "Best"
