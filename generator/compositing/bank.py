@@ -35,16 +35,43 @@ def _read_rgb(path: Path) -> np.ndarray:
         img = img[..., :3]
     elif img.shape[2] != 3:
         raise ValueError(f"{path}: expected RGB, got {img.shape[2]} channels")
-    return np.ascontiguousarray(img[..., ::-1])
+    return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_BGR2RGB)  # the channels reversed, one pass
 
 
 _CACHE: OrderedDict = OrderedDict()
 """The process's decoded assets, least recently used first (see `AugmentationBank`)."""
+_SIZE = {"fixed": 0}
+"""Bytes of the cached values whose size never changes (arrays), kept as they come and go: the
+budget check after every new entry then sums only the prepared backgrounds (their derived maps
+grow after they are cached), not the whole catalogue."""
+_GROWING: dict = {}
+"""The cached prepared backgrounds, by cache key."""
 
 
 def clear_cache() -> None:
     """Empty the process's asset cache (tests, benchmarks of a cold worker)."""
     _CACHE.clear()
+    _GROWING.clear()
+    _SIZE["fixed"] = 0
+
+
+def _cache_add(key, value) -> None:
+    _CACHE[key] = value
+    if isinstance(value, PreparedBackground):
+        _GROWING[key] = value
+    else:
+        _SIZE["fixed"] += _nbytes(value)
+
+
+def _cache_pop_oldest() -> None:
+    key, value = _CACHE.popitem(last=False)
+    if _GROWING.pop(key, None) is None:
+        _SIZE["fixed"] -= _nbytes(value)
+
+
+def _cache_total() -> int:
+    """Bytes the process's asset cache holds now (what summing `_nbytes` over it gives)."""
+    return _SIZE["fixed"] + sum(_nbytes(v) for v in _GROWING.values())
 
 
 def _nbytes(value) -> int:
@@ -172,7 +199,7 @@ class AugmentationBank:
 
     def cache_bytes(self) -> int:
         """Bytes the process's asset cache holds now (shared by every bank of this process)."""
-        return sum(_nbytes(v) for v in _CACHE.values())
+        return _cache_total()
 
     def _key(self, key: tuple) -> tuple:
         """The cache key of (kind, index, ...): by file path when the asset is a file, so that
@@ -195,13 +222,13 @@ class AugmentationBank:
             _CACHE.move_to_end(key)
             return _CACHE[key]
         value = make()
-        _CACHE[key] = value
+        _cache_add(key, value)
         budget = self.cache_mb * 2**20
-        # sizes are summed only when something new comes in (rare once a worker is warm)
+        # sizes are checked only when something new comes in (rare once a worker is warm)
         while len(_CACHE) > 1 and (
             (self.cache_size is not None and len(_CACHE) > self.cache_size) or self.cache_bytes() > budget
         ):
-            _CACHE.popitem(last=False)
+            _cache_pop_oldest()
         return value
 
     def skin_mean(self, i: int) -> np.ndarray:

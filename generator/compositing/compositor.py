@@ -18,8 +18,10 @@ DataLoader worker and in the offline export. Stages, in order:
    camera's own view (warped), noise, and the colormap `color_on_depth` from the sensor depth.
 
 `chroma_export` writes the raw render the way SynthHands ships it: background RGB (14, 255, 14).
-The relighting, the foreground-over-background blend and the end of the SR300 model run as
-compiled loops (`generator.compositing._kernel`, numba) that give the numpy path's bytes;
+The per-pixel chains (texture lookup maps, relighting, the foreground-over-background blend, the
+camera's gain table, the render's light, the SR300 model's tail and the rendered background's
+dropout, the colour camera's splat, hole fill, maps and noise) run as compiled loops
+(`generator.compositing._kernel`, numba) that give the numpy path's bytes;
 `SYNTHHANDS_COMPOSITOR_KERNEL=numpy` runs the numpy reference instead.
 Layer conventions (the render job's contract): `generator.dataset.layers`; UV (0, 0) is the bottom-left
 corner of a texture image (Blender's convention).
@@ -167,7 +169,25 @@ def sample_texture(
     The UV is scaled, rotated about (0, 0) and offset; (0, 0) is the texture's bottom-left corner.
     `tile` wraps around (tileable object textures), otherwise the border is mirrored (skin atlases).
     """
-    th, tw = texture.shape[:2]
+    mx, my = _texture_maps(uv, texture.shape[:2], scale, rotation_deg, offset, tile)
+    return _remap_texture(texture, mx, my, tile)
+
+
+def _remap_texture(texture: np.ndarray, mx: np.ndarray, my: np.ndarray, tile: bool) -> np.ndarray:
+    """The bilinear lookup of `sample_texture` at its maps (h, w) float32: (h, w, 3) float32."""
+    border = cv2.BORDER_WRAP if tile else cv2.BORDER_REFLECT_101
+    return cv2.remap(texture, mx, my, cv2.INTER_LINEAR, borderMode=border)
+
+
+def _texture_coefficients(scale: float, rotation_deg: float, offset) -> np.ndarray:
+    """(4,) float32 (s cos, s sin, offset u, offset v) of `sample_texture`'s UV transform."""
+    c, s = math.cos(math.radians(rotation_deg)), math.sin(math.radians(rotation_deg))
+    return np.array([scale * c, scale * s, offset[0], offset[1]], np.float64).astype(np.float32)
+
+
+def _texture_maps(uv, shape, scale, rotation_deg, offset, tile) -> tuple[np.ndarray, np.ndarray]:
+    """`sample_texture`'s remap maps (h, w) float32 of uv (h, w, 2) for a texture of `shape`."""
+    th, tw = shape
     c, s = math.cos(math.radians(rotation_deg)), math.sin(math.radians(rotation_deg))
     u, v = uv[..., 0], uv[..., 1]
     uu = (np.float32(scale * c) * u - np.float32(scale * s) * v) + np.float32(offset[0])
@@ -177,10 +197,24 @@ def sample_texture(
     if tile:
         mx = np.mod(mx, np.float32(tw))
         my = np.mod(my, np.float32(th))
-        border = cv2.BORDER_WRAP
-    else:
-        border = cv2.BORDER_REFLECT_101
-    return cv2.remap(texture, mx, my, cv2.INTER_LINEAR, borderMode=border)
+    return mx, my
+
+
+def _lookup(L: dict, region, texture: np.ndarray, scale=1.0, rotation_deg=0.0, offset=(0.0, 0.0), tile=True):
+    """`sample_texture` of `texture` through the region's UVs (`_texture_uv`): (looked-up
+    albedo (h, w, 3) float32, coverage (h, w, 1) float32); the UVs and maps in one compiled pass
+    when the kernels run."""
+    if not _kernel.enabled():
+        uv, coverage = _texture_uv(L, region)
+        return sample_texture(
+            uv, texture, scale=scale, rotation_deg=rotation_deg, offset=offset, tile=tile
+        ), coverage
+    alpha = L["alpha"][region]
+    mx, my, coverage = (np.empty(alpha.shape, np.float32) for _ in range(3))
+    th, tw = texture.shape[:2]
+    k = _texture_coefficients(scale, rotation_deg, offset)
+    _kernel.texture_maps(L["uv"][region], alpha, k, np.float32(tw), np.float32(th), tile, mx, my, coverage)
+    return _remap_texture(texture, mx, my, tile), coverage[..., None]
 
 
 _RELIGHT_FLOOR = 1e-3  # linear radiance under which a pixel takes the additive change only
@@ -248,10 +282,9 @@ def _retexture_object(L, color, lum, p: dict | None, bank, rendered) -> None:
     region = None if p is None else _bbox(L["mask_object"])
     if region is None:
         return
-    uv, coverage = _texture_uv(L, region)
-    tex = sample_texture(
-        uv, bank.texture(p["texture"]), scale=p["scale"], rotation_deg=p["rotation_deg"], offset=p["offset"],
-    )  # fmt: skip
+    tex, coverage = _lookup(
+        L, region, bank.texture(p["texture"]), p["scale"], p["rotation_deg"], p["offset"], tile=True
+    )
     if p["hue_deg"]:
         tex = cv2.transform(tex, hue_matrix(p["hue_deg"]))
         np.maximum(tex, 0, out=tex)
@@ -280,8 +313,7 @@ def _swap_skin(L, color, lum, p: dict | None, bank, rendered, arm_ratio=None):
     new_mean = bank.skin_mean(p["skin"])  # the same mean, computed once per skin
     old_mean = None
     if hand is not None:
-        uv, coverage = _texture_uv(L, hand)
-        tex = sample_texture(uv, skin, tile=False)
+        tex, coverage = _lookup(L, hand, skin, tile=False)
         full = L["mask_hand"][hand] & (coverage[..., 0] >= 1.0)  # unpremultiplied albedo there
         for near_arm in (full & _IS_WRIST[L["part"][hand]], full, L["mask_hand"][hand]):
             if np.count_nonzero(near_arm) >= 8:
@@ -296,8 +328,17 @@ def _swap_skin(L, color, lum, p: dict | None, bank, rendered, arm_ratio=None):
             if old_mean is None:
                 old_mean = _masked_mean(alb, L["mask_forearm"][arm])
             arm_ratio = (new_mean / np.maximum(old_mean, 1e-4)).astype(np.float32)
-        _apply_region(color, lum, L["mask_forearm"], arm, alb * arm_ratio, L, rendered)
+        _apply_region(color, lum, L["mask_forearm"], arm, _scale_channels(alb, arm_ratio), L, rendered)
     return arm_ratio
+
+
+def _scale_channels(img: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """img (h, w, 3) float32 times k (3,) float32 per channel, as `img * k` gives it: on a
+    contiguous copy, rows against the tiled gains (numpy broadcasts a strided (h, w, 3) view
+    against a (3,) vector several times slower)."""
+    h, w, c = img.shape
+    rows = np.ascontiguousarray(img).reshape(h, w * c)
+    return np.multiply(rows, np.tile(np.asarray(k, np.float32), w), dtype=np.float32).reshape(h, w, c)
 
 
 def _background(L, rng, bank, cfg: BackgroundConfig, intr: Intrinsics):
@@ -380,6 +421,14 @@ def _ideal_background_dropout(bg, L, lum, rendered, intr: Intrinsics, cfg: SR300
         pmap = dropout_probability(pad_intr, cfg, full.normals, full.lum, chance=False)
         pmap.flags.writeable = False
         bg.cache[key] = pmap
+    if box is not None and _kernel.enabled():
+        p = np.empty(L["depth"].shape, np.float32)
+        graze = _render_grazing(L, intr, cfg, key)[box]
+        dark = cfg.dark_threshold > 0 and cfg.dark_dropout_max > 0
+        inv = np.float32(1.0 / cfg.dark_threshold) if dark else np.float32(0.0)
+        _kernel.ideal_dropout(bg.cache[key][bg.rows, bg.cols], graze, lum[box], rendered[box], box[0].start,
+                              box[1].start, inv, np.float32(cfg.dark_dropout_max), dark, p)  # fmt: skip
+        return p
     p = bg.cache[key][bg.rows, bg.cols].copy()
     if box is not None:
         crop = Intrinsics(intr.fx, intr.fy, intr.cx - box[1].start, intr.cy - box[0].start,
@@ -395,12 +444,16 @@ def _config_key(cfg) -> tuple:
 
 
 def _render_grazing(L: dict, intr: Intrinsics, cfg: SR300Config, key: tuple) -> np.ndarray:
-    """The render's grazing keep-probability (`grazing_keep`), (H, W) f32; cached on `Layers`."""
+    """The render's grazing keep-probability (`grazing_keep`), (H, W) f32, inside the render's
+    foreground box (`_render_box`; 0 outside: only rendered pixels read it); cached on `Layers`."""
     cache = getattr(L, "cache", None)
     ck = ("grazing", intr, key)
     if cache is not None and ck in cache:
         return cache[ck]
-    g = grazing_keep(intr, cfg, L["normal"])
+    box = _render_box(L, _render_foreground(L))
+    g = np.zeros(L["depth"].shape, np.float32)
+    if box is not None:
+        g[box] = grazing_keep(intr, cfg, L["normal"][box], box=box)
     if cache is not None:
         g.flags.writeable = False
         cache[ck] = g
@@ -415,9 +468,9 @@ def z_composite(L: dict, bg_depth: np.ndarray | None) -> tuple[np.ndarray, np.nd
     where they overlap the later label (object) wins. bg_depth None keeps the render's background.
     """
     d = L["depth"]
-    label0, fg0 = _render_labels(L)
     if bg_depth is None:
-        return d, label0.copy(), d > 0
+        return d, _render_labels(L)[0].copy(), d > 0
+    fg0 = _render_foreground(L)
     # outside the render's foreground box the background wins everywhere: test inside it only
     depth = np.array(bg_depth, dtype=np.float32, copy=True)
     label = np.zeros(d.shape, np.uint8)
@@ -428,7 +481,7 @@ def z_composite(L: dict, bg_depth: np.ndarray | None) -> tuple[np.ndarray, np.nd
         fgb = fg0[box] & ~((bgb > 0) & (bgb < db))  # a nearer background surface hides the render
         fg[box] = fgb
         np.copyto(depth[box], db, where=fgb)
-        np.copyto(label[box], label0[box], where=fgb)
+        np.copyto(label[box], _render_labels_in(L, box), where=fgb)
     return depth, label, fg
 
 
@@ -448,12 +501,35 @@ def _render_labels(L: dict) -> tuple[np.ndarray, np.ndarray]:
     cache = getattr(L, "cache", None)
     if cache is not None and "labels" in cache:
         return cache["labels"]
-    d = L["depth"]
     label = label_map(L)
-    out = (label, (label > 0) & (d > 0))
+    out = (label, _render_foreground(L))
     if cache is not None:
         cache["labels"] = out
     return out
+
+
+def _render_foreground(L: dict) -> np.ndarray:
+    """(H, W) bool: the render's foreground (a mask set, with depth; `_render_labels`' second
+    array, without the label map: bool passes only); cached on `Layers`."""
+    cache = getattr(L, "cache", None)
+    if cache is not None and "labels" in cache:
+        return cache["labels"][1]
+    if cache is not None and "fg" in cache:
+        return cache["fg"]
+    fg = L["mask_hand"] | L["mask_forearm"]
+    fg |= L["mask_object"]
+    fg &= L["depth"] > 0
+    if cache is not None:
+        cache["fg"] = fg
+    return fg
+
+
+def _render_labels_in(L: dict, box) -> np.ndarray:
+    """The render's label map (`label_map`) inside `box` only, (h, w) uint8."""
+    cache = getattr(L, "cache", None)
+    if cache is not None and "labels" in cache:
+        return cache["labels"][0][box]
+    return label_map({k: L[k][box] for k in ("depth", "mask_hand", "mask_forearm", "mask_object")})
 
 
 class _Clock:
@@ -476,14 +552,30 @@ def _render_light(L: dict) -> tuple[np.ndarray, float] | None:
     cache = getattr(L, "cache", None)
     if cache is not None and "light" in cache:
         return cache["light"]
-    m = (L["mask_hand"] | L["mask_forearm"]) & (L["alpha"] >= 1.0) & (L["depth"] > 0)
+    # the pixels lie inside the render's foreground box: the same pixels in the same order there
+    box = _render_box(L, _render_foreground(L))
     out = None
-    if np.count_nonzero(m) >= 16:
-        light = L["diffuse_light"][m]
-        out = (np.median(light, axis=0).astype(np.float64), float(np.median(luminance(light[None])[0])))
+    m = None if box is None else (L["mask_hand"][box] | L["mask_forearm"][box])
+    if m is not None:
+        m &= (L["alpha"][box] >= 1.0) & (L["depth"][box] > 0)
+    n = 0 if m is None else int(np.count_nonzero(m))
+    if n >= 16:
+        # (3, n) channel rows: the medians partition contiguous rows (the same values as a median
+        # down the columns of the (n, 3) pixels)
+        rows = _masked_channels(L["diffuse_light"][box], m, n)
+        lum = luminance(np.ascontiguousarray(rows.T)[None])[0]
+        lum_median = float(np.median(lum, overwrite_input=True))  # both are temporaries: no copies
+        out = (np.median(rows, axis=1, overwrite_input=True).astype(np.float64), lum_median)
     if cache is not None:
         cache["light"] = out
     return out
+
+
+def _masked_channels(img: np.ndarray, m: np.ndarray, n: int) -> np.ndarray:
+    """The n pixels of img (h, w, 3) where m (h, w) bool is set, as (3, n) float32 rows."""
+    if _kernel.enabled():
+        return _kernel.masked_channels(img, m, n)
+    return np.ascontiguousarray(img[m].T)
 
 
 def foreground_gains(L: dict, cfg: ColorCameraConfig, cp: dict) -> np.ndarray:
@@ -593,14 +685,14 @@ def composite(
             normals=L["normal"], albedo_lum=lum, noise_mask=rendered,
             grazing=_render_grazing(L, rig.depth, config.sensor, _config_key(config.sensor)),
         )  # fmt: skip
-    depth_m = np.multiply(native, np.float32(config.sensor.depth_unit_m), dtype=np.float32)
+    depth_m, depth_mm = _native_outputs(native, config.sensor)
     clock.lap("sensor_depth")
 
     cp = sample_color_params(look[CompositeStage.COLOR], config.color, w)
     params["color"] = cp
-    background = None if bg is None else cv2.LUT(bg.color, camera_lut(cp))
+    background = None if bg is None else _camera_lut(bg.color, cp)
     gains = foreground_gains(L, config.color, cp).astype(np.float32)  # auto white balance, exposure
-    view = _over(fg, background, (h, w), gains)
+    view = _over(fg, background, (h, w), gains, owned=True)
     if fg is not None:  # the colour camera's warped view takes the foreground with the gains
         fg = (fg[0] * gains, *fg[1:]) if color_layers is None and config.color.color_view else fg
     clock.lap("color_exposure")
@@ -615,7 +707,7 @@ def composite(
     else:
         # the colour camera sees the background from 24.7 mm away: its depth edges without the
         # depth view's anti-aliased mix of near and far (bank.edge_clean_color)
-        bg_layer = None if bg is None else (cv2.LUT(bg.edge_clean_color, camera_lut(cp)), bg.depth, bg.edges)
+        bg_layer = None if bg is None else (_camera_lut(bg.edge_clean_color, cp), bg.depth, bg.edges)
         if color_layers is None:
             color, zc = color_camera_view(depth_true, rig, bg_layer, fg)
         else:
@@ -633,7 +725,7 @@ def composite(
         color=color,
         color_on_depth=color_on_depth,
         color_depth_view=defocus(view, cp),
-        depth=native_to_mm(native, config.sensor),
+        depth=depth_mm,
         depth_m=depth_m,
         depth_true=depth_true,
         mask=label,
@@ -658,10 +750,10 @@ def _rendered_color_view(color_layers, rig: Rig, bg_layer, params: dict, bank, g
         background, zbg = None, np.full(hw, np.inf, np.float32)
     else:
         background, zbg = color_camera_view(bg_layer[1], rig, bg_layer)
-    label, fg0 = _render_labels(Lc)
+    fg0 = _render_foreground(Lc)
     d = Lc["depth"]
     rendered = fg0 & ~(zbg < d)  # a nearer background surface hides the render here too
-    zc = np.where(rendered, d, zbg).astype(np.float32)
+    zc = np.where(rendered, d, zbg).astype(np.float32, copy=False)
     box = _bbox(rendered)
     if box is None:
         return (background if background is not None else np.zeros(hw + (3,), np.uint8)), zc
@@ -673,17 +765,45 @@ def _rendered_color_view(color_layers, rig: Rig, bg_layer, params: dict, bank, g
     _swap_skin(Lb, color_b, lum_b, params["skin"], bank, rb, arm_ratio)
     alpha_b = np.where(rb, np.minimum(Lb["alpha"], 1.0), np.float32(0))
     fg = (color_b, alpha_b, np.where(rb, d[box], np.float32(0)), box)
-    return _over(fg, background, hw, gains), zc
+    return _over(fg, background, hw, gains, owned=True), zc
+
+
+def _camera_lut(img: np.ndarray, cp: dict) -> np.ndarray:
+    """img (H, W, 3) uint8 through the camera's gains (`camera_lut`): a new array."""
+    table = camera_lut(cp)
+    if not _kernel.enabled():
+        return cv2.LUT(img, table)
+    out = np.empty(img.shape, np.uint8)
+    _kernel.lut3(img, np.ascontiguousarray(table[:, 0, :].T), out)
+    return out
+
+
+def _native_outputs(native: np.ndarray, cfg: SR300Config) -> tuple[np.ndarray, np.ndarray]:
+    """(depth_m (H, W) float32 metres, depth (H, W) uint16 mm) of the sensor's native units."""
+    unit = np.float32(cfg.depth_unit_m)
+    if _kernel.enabled() and abs(cfg.depth_unit_m * 1000.0 - 0.125) < 1e-12:  # one pass, the same values
+        depth_m, mm = np.empty(native.shape, np.float32), np.empty(native.shape, np.uint16)
+        _kernel.native_outputs(native, unit, depth_m, mm)
+        return depth_m, mm
+    return np.multiply(native, unit, dtype=np.float32), native_to_mm(native, cfg)
 
 
 def _over(
-    fg, background: np.ndarray | None, hw: tuple[int, int], gains: np.ndarray | None = None
+    fg,
+    background: np.ndarray | None,
+    hw: tuple[int, int],
+    gains: np.ndarray | None = None,
+    owned: bool = False,
 ) -> np.ndarray:
     """A view's composite, (H, W, 3) uint8 sRGB: the premultiplied foreground (colour, coverage,
     depth, box) times `gains` ((3,) float32, the camera's; None: 1) over the background (black
     without one), blended in linear light at partly covered pixels, so the render's anti-aliased
-    edge meets the background it now stands on."""
-    view = np.zeros(hw + (3,), np.uint8) if background is None else background.copy()
+    edge meets the background it now stands on. owned: the background is the caller's to give
+    away (composited in place, not copied)."""
+    if background is None:
+        view = np.zeros(hw + (3,), np.uint8)
+    else:
+        view = background if owned else background.copy()
     if fg is None:
         return view
     color, alpha, depth, box = fg

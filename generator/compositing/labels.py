@@ -74,9 +74,20 @@ def joint_occlusion(
         else:  # nothing in front of the joint: its own skin beside it, on the silhouette?
             r = int(np.clip(np.ceil(WINDOW_M * intr.fx / zj - 1e-9), 1, MAX_WINDOW_PX))
             win = slice(max(v[j] - r, 0), v[j] + r + 1), slice(max(u[j] - r, 0), u[j] + r + 1)
-            own = np.isin(part[win], list(JOINT_PARTS[j])) & (depth[win] >= lo)
+            own = _own_parts(part[win], j) & (depth[win] >= lo)
             codes[j] = VISIBLE if own.any() else BACKGROUND_OCCLUDED
     return codes
+
+
+_JOINT_LUT = np.array([[p in parts for p in range(256)] for parts in JOINT_PARTS])
+"""(21, 256) bool: part id -> whether it is joint j's own skin (`np.isin` as one lookup)."""
+
+
+def _own_parts(part: np.ndarray, j: int) -> np.ndarray:
+    """(h, w) bool: where `part` (uint8 ids) shows joint j's own skin."""
+    if part.dtype == np.uint8:
+        return _JOINT_LUT[j][part]
+    return np.isin(part, list(JOINT_PARTS[j]))
 
 
 def hand_visible_share(part: np.ndarray, render_hand: np.ndarray) -> float:

@@ -47,6 +47,9 @@ _SRGB_ENCODE16[:_ENC_N] = _SRGB_ENCODE
 
 def srgb_to_linear(img: np.ndarray) -> np.ndarray:
     """uint8 sRGB -> float32 linear in [0, 1], same shape (a table lookup)."""
+    a = np.asarray(img)
+    if a.dtype == np.uint8 and a.size and (a.ndim == 2 or (a.ndim == 3 and a.shape[2] <= 4)):
+        return cv2.LUT(a, _SRGB_DECODE)  # the same lookup as np.take, several times faster
     return np.take(_SRGB_DECODE, img)
 
 

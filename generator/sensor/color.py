@@ -122,10 +122,26 @@ def add_noise(img: np.ndarray, sigma: float, rng: np.random.Generator) -> np.nda
         return img
     table = np.rint(_Q8 * sigma).astype(np.int16)
     draws = np.frombuffer(rng.bytes(img.size), dtype=np.uint8).reshape(img.shape)
+    if _compiled():  # the two saturating passes in one (the same bytes)
+        out = np.empty_like(img)
+        _kernel().add_noise(np.ascontiguousarray(img).reshape(-1), draws.reshape(-1), table, out.reshape(-1))
+        return out
     # each draw is either >= 0 or <= 0: adding its positive part and subtracting its negative part
     # (both saturating uint8) is exactly the saturated sum, without a 16-bit intermediate image
     out = cv2.add(img, cv2.LUT(draws, np.maximum(table, 0).astype(np.uint8)))
     return cv2.subtract(out, cv2.LUT(draws, np.maximum(-table, 0).astype(np.uint8)), dst=out)
+
+
+def _kernel():
+    """`generator.compositing._kernel` (imported late: it imports numba)."""
+    from generator.compositing import _kernel
+
+    return _kernel
+
+
+def _compiled() -> bool:
+    """Whether the compositor's compiled kernels run (`generator.compositing._kernel.enabled`)."""
+    return _kernel().enabled()
 
 
 def _project(intr: Intrinsics, X, Y, Z) -> tuple[np.ndarray, np.ndarray]:
@@ -151,6 +167,10 @@ def _map_between(
         mx, my = _project(dst, X, Y, Z)
         return (mx, my, Z) if with_z else (mx, my)
     ax, bx, ay, by, tz = _map_coefficients(src, dst, rig, inverse)
+    if with_z and z.dtype == np.float32 and z.ndim == 2 and _compiled():  # one pass, the same values
+        mx, my, Z = (np.empty(z.shape, np.float32) for _ in range(3))
+        _kernel().pinhole_maps(z, ax[0], bx[0], ay[:, 0], by[:, 0], tz, mx, my, Z)
+        return mx, my, Z
     Z = z + tz
     with np.errstate(divide="ignore"):
         q = np.divide(np.float32(1.0), Z)
@@ -202,6 +222,29 @@ def color_view_depth(depth_m: np.ndarray, rig: Rig, return_forward: bool = False
     g = 2
     stride = wc + 2 * g
     guarded = Intrinsics(c.fx, c.fy, c.cx + g, c.cy + g, stride, hc + 2 * g)
+    if rig.rotation_is_identity and not return_forward and depth_m.dtype == np.float32 and _compiled():
+        zbuf = _splat_compiled(depth_m, rig, guarded, wc + g, hc + g, stride)
+    else:
+        zbuf, forward = _splat(depth_m, rig, guarded, g, return_forward)
+    zbuf = zbuf.reshape(hc + 2 * g, stride)
+    # cell (r, c) gets the splats of (r-1..r, c-1..c): the 2x2 footprint of each splat
+    zc = cv2.erode(zbuf, _K2, anchor=(1, 1), borderType=cv2.BORDER_CONSTANT, borderValue=np.inf)[g:-g, g:-g]
+    return (zc, forward) if return_forward else zc
+
+
+def _splat_compiled(depth_m, rig: Rig, guarded: Intrinsics, umax: int, vmax: int, stride: int) -> np.ndarray:
+    """`_splat`'s z-buffer (flat float32) as one compiled pass (`_kernel.splat_nearest`)."""
+    ax, bx, ay, by, tz = _map_coefficients(rig.depth, guarded, rig, False)
+    zbuf = np.full(guarded.height * stride, np.inf, np.float32)
+    _kernel().splat_nearest(np.ascontiguousarray(depth_m), ax[0], bx[0], ay[:, 0], by[:, 0], tz,
+                            np.float32(umax), np.float32(vmax), stride, zbuf)  # fmt: skip
+    return zbuf
+
+
+def _splat(depth_m, rig: Rig, guarded: Intrinsics, g: int, return_forward: bool):
+    """The single-cell z-buffer of `color_view_depth` (flat (Hg * Wg,) float32, inf where nothing
+    lands) and, with `return_forward`, (u_c, v_c, Z_c) of every depth pixel (else None)."""
+    wc, hc, stride = guarded.width - 2 * g, guarded.height - 2 * g, guarded.width
     ui, vi, Z = _map_between(rig.depth, guarded, depth_m, rig, inverse=False, with_z=True)
     forward = (ui - np.float32(g), vi - np.float32(g), Z) if return_forward else None
     np.clip(ui, 0, wc + g, out=ui)
@@ -213,10 +256,7 @@ def color_view_depth(depth_m: np.ndarray, rig: Rig, return_forward: bool = False
     zs = np.where(invalid, np.float32(np.inf), Z) if invalid.any() else Z
     zbuf = np.full((hc + 2 * g) * stride, np.inf, np.float32)
     np.minimum.at(zbuf, idx.ravel(), zs.ravel())
-    zbuf = zbuf.reshape(hc + 2 * g, stride)
-    # cell (r, c) gets the splats of (r-1..r, c-1..c): the 2x2 footprint of each splat
-    zc = cv2.erode(zbuf, _K2, anchor=(1, 1), borderType=cv2.BORDER_CONSTANT, borderValue=np.inf)[g:-g, g:-g]
-    return (zc, forward) if return_forward else zc
+    return zbuf, forward
 
 
 def _bbox(mask: np.ndarray) -> tuple[slice, slice] | None:
@@ -245,6 +285,8 @@ def _fill_holes_far(zc: np.ndarray, hole: np.ndarray, rig: Rig, box=None):
     w = zc.shape[1]
     rows, cols = box
     c0, c1 = max(cols.start - 1, 0), min(cols.stop + 1, w)
+    if _compiled():
+        return _fill_holes_compiled(zc, hole, rows, c0, c1, rig.t[0] >= 0)
     sub, sub_hole = zc[rows, c0:c1], hole[rows, c0:c1]
     ci = np.arange(c0, c1, dtype=np.int32)[None, :]
     left_src = np.maximum.accumulate(np.where(sub_hole, -1, ci), axis=1)  # nearest known on the left
@@ -262,6 +304,15 @@ def _fill_holes_far(zc: np.ndarray, hole: np.ndarray, rig: Rig, box=None):
     out[hv, hu] = vals
     far = np.where(ok, far, -1).astype(np.intp)
     near = np.where((near >= 0) & (near < w), near, -1).astype(np.intp)
+    return out, (hv, hu, far, near)
+
+
+def _fill_holes_compiled(zc, hole, rows: slice, c0: int, c1: int, far_left: bool):
+    """`_fill_holes_far` as one compiled pass (`_kernel.fill_holes_far`): the same values."""
+    n = int(np.count_nonzero(hole[rows, c0:c1]))
+    hv, hu, far, near = (np.empty(n, np.intp) for _ in range(4))
+    out = zc.copy()
+    _kernel().fill_holes_far(zc, hole, rows.start, rows.stop, c0, c1, bool(far_left), out, hv, hu, far, near)
     return out, (hv, hu, far, near)
 
 
@@ -313,17 +364,20 @@ def _sample_at_depth(img, depth, mx, my, Z, tolerance_m: float, edges=None) -> n
     if edges is None:
         edges = depth_edges(depth, grow=1)
     near_edge = cv2.remap(edges.view(np.uint8), mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
-    box = _bbox(near_edge > 0)
-    if box is None:
+    # the pixels tracing onto an edge are few but spread over the whole image: sample the depth
+    # at those points only (cv2.remap's value at a point does not depend on its neighbours)
+    ev, eu = nonzero2d(near_edge.view(bool))  # 0 / 1 values: a bool view (numpy's faster nonzero)
+    if not ev.size:
         return out
-    zl = cv2.remap(depth, mx[box], my[box], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    Zb = Z[box]
-    bad = (near_edge[box] > 0) & (np.abs(zl - Zb) > np.float32(tolerance_m) + np.float32(0.02) * Zb)
-    bv, bu = nonzero2d(bad)
+    z = Z[ev, eu]
+    zl = _gather(depth, mx[ev, eu], my[ev, eu], cv2.INTER_LINEAR)
+    bad = np.abs(zl - z) > np.float32(tolerance_m) + np.float32(0.02) * z
+    bv, bu = ev[bad], eu[bad]
     if not bv.size:
         return out
-    bv += box[0].start
-    bu += box[1].start
+    if _compiled() and depth.dtype == np.float32 and Z.dtype == np.float32:
+        _kernel().nearest_depth_taps(img, depth, mx, my, Z, bv, bu, out)
+        return out
     h, w = depth.shape
     x0, y0 = np.floor(mx[bv, bu]).astype(np.intp), np.floor(my[bv, bu]).astype(np.intp)
     z = Z[bv, bu]
@@ -437,6 +491,14 @@ def register_to_depth(
     are computed exactly in closed form (`_map_between`).
     """
     z = sensor_depth_m
+    if (
+        rig.rotation_is_identity
+        and z.dtype == np.float32
+        and color_depth_m.dtype == np.float32
+        and _compiled()
+    ):
+        mx, my = _register_maps_compiled(z, color_depth_m, rig, shift_px, occlusion_test, occlusion_tol_m)
+        return cv2.remap(color, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
     bad = z <= 0
     mx, my, Z = _map_between(rig.depth, rig.color, z, rig, inverse=False, with_z=True)
     if shift_px[0] or shift_px[1]:
@@ -450,6 +512,25 @@ def register_to_depth(
         bad |= Z > seen
     np.copyto(mx, np.float32(-1e4), where=bad)  # off the image: the constant border makes these black
     return cv2.remap(color, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+
+
+def _register_maps_compiled(z, color_depth_m, rig: Rig, shift_px, occlusion_test: bool, tol: float):
+    """`register_to_depth`'s sampling maps ((H, W) float32 each, -1e4 in x where the colormap is
+    black) in two compiled passes (`_kernel.register_maps`, `_kernel.register_black`) around
+    the same nearest lookup: the same values."""
+    k = _kernel()
+    ax, bx, ay, by, tz = _map_coefficients(rig.depth, rig.color, rig, False)
+    z = np.ascontiguousarray(z)
+    mx, my, Z = (np.empty(z.shape, np.float32) for _ in range(3))
+    k.register_maps(z, ax[0], bx[0], ay[:, 0], by[:, 0], tz, np.float32(shift_px[0]), np.float32(shift_px[1]),
+                    mx, my, Z)  # fmt: skip
+    seen = np.zeros((0, 0), np.float32)
+    if occlusion_test:
+        seen = cv2.remap(
+            color_depth_m, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0
+        )
+    k.register_black(z, Z, seen, np.float32(tol), mx)
+    return mx, my
 
 
 def _color_fov(rig: Rig, ref_depth_m: float = 0.6) -> np.ndarray:

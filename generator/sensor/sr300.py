@@ -111,11 +111,24 @@ def projector_shadow(
     """
     if offset_x_m == 0:
         return np.zeros(depth_m.shape, bool)
+    if occluded is None and offset_x_m < 0 and depth_m.dtype == np.float32 and _compiled():
+        return _projector_shadow_compiled(depth_m, intr, offset_x_m, tol_px)
     target = depth_m if occluded is None else occluded
     tp = _projector_columns(target, intr, offset_x_m)
     up = tp if occluded is None else _projector_columns(depth_m, intr, offset_x_m)
     valid = depth_m > 0
     return _hidden(up, valid, tp, valid if occluded is None else target > 0, offset_x_m, tol_px)
+
+
+def _projector_shadow_compiled(depth_m: np.ndarray, intr: Intrinsics, offset_x_m: float, tol_px: float):
+    """`projector_shadow` (offset < 0, no separate targets) as one compiled pass per row
+    (`generator.compositing._kernel.shadow_rows`): the same bits."""
+    from generator.compositing import _kernel
+
+    z = np.ascontiguousarray(depth_m, dtype=np.float32)
+    out = np.empty(z.shape, bool)
+    _kernel.shadow_rows(z, np.float32(-intr.fx * offset_x_m), np.float32(tol_px), out)
+    return out
 
 
 def _projector_columns(z: np.ndarray, intr: Intrinsics, offset_x_m: float) -> np.ndarray:
@@ -185,7 +198,7 @@ def depth_edges(depth_m: np.ndarray, threshold_m: float) -> tuple[np.ndarray, np
     """
     valid = depth_m > 0
     far = cv2.dilate(depth_m, _K3)
-    near = cv2.erode(np.where(valid, depth_m, np.float32(np.inf)).astype(np.float32), _K3)
+    near = cv2.erode(np.where(valid, depth_m, np.float32(np.inf)).astype(np.float32, copy=False), _K3)
     edge = valid & ((far - near) > threshold_m)
     return edge, near, far
 
@@ -232,13 +245,16 @@ def dropout_probability(
     return 1.0 - keep
 
 
-def grazing_keep(intr: Intrinsics, config: SR300Config, normals: np.ndarray) -> np.ndarray:
+def grazing_keep(
+    intr: Intrinsics, config: SR300Config, normals: np.ndarray, box: tuple[slice, slice] | None = None
+) -> np.ndarray:
     """Probability that a pixel survives grazing incidence, (H, W) f32: 1 below
     `grazing_start_deg`, falling linearly in cos(incidence) to 0 at `grazing_end_deg`. It depends
-    on the geometry only, so a render composited many times computes it once."""
+    on the geometry only, so a render composited many times computes it once. box: (rows, cols)
+    of the image `intr` describes that `normals` (h, w, 3) cover (the result is then (h, w))."""
     if _compiled():
-        return _grazing_keep_compiled(intr, config, normals)
-    rx, ry, rz = _unit_rays(intr)
+        return _grazing_keep_compiled(intr, config, normals, box)
+    rx, ry, rz = _unit_rays(intr, box)
     cos = np.abs(normals[..., 0] * rx + normals[..., 1] * ry + normals[..., 2] * rz)
     c0, c1 = (
         math.cos(math.radians(config.grazing_start_deg)),
@@ -248,11 +264,11 @@ def grazing_keep(intr: Intrinsics, config: SR300Config, normals: np.ndarray) -> 
     return np.clip((cos - np.float32(c1)) * np.float32(1.0 / span), 0.0, 1.0)
 
 
-def _grazing_keep_compiled(intr: Intrinsics, config: SR300Config, normals: np.ndarray) -> np.ndarray:
+def _grazing_keep_compiled(intr: Intrinsics, config: SR300Config, normals: np.ndarray, box) -> np.ndarray:
     """`grazing_keep` as one compiled pass (`generator.compositing._kernel.grazing_keep`)."""
     from generator.compositing import _kernel
 
-    rx, ry, rz = _unit_rays(intr)
+    rx, ry, rz = _unit_rays(intr, box)
     c0, c1 = (
         math.cos(math.radians(config.grazing_start_deg)),
         math.cos(math.radians(config.grazing_end_deg)),
@@ -266,12 +282,15 @@ def _grazing_keep_compiled(intr: Intrinsics, config: SR300Config, normals: np.nd
 _UNIT_RAYS: dict = {}
 
 
-def _unit_rays(intr: Intrinsics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _unit_rays(intr: Intrinsics, box=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit rays (x, y, z components, (H, W) each) of every pixel of `intr`, cached; views of
+    the (rows, cols) `box` when one is given."""
     if intr not in _UNIT_RAYS:
         xn, yn = pixel_rays(intr)
         norm = np.sqrt(xn * xn + yn * yn + 1.0)
         _UNIT_RAYS[intr] = (xn / norm, yn / norm, (1.0 / norm).astype(np.float32))
-    return _UNIT_RAYS[intr]
+    rays = _UNIT_RAYS[intr]
+    return rays if box is None else tuple(r[box] for r in rays)
 
 
 def _box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
@@ -363,7 +382,14 @@ def simulate_depth(
         eu += ebox[1].start
     else:
         ev = eu = np.zeros(0, np.intp)
-    if ev.size:
+    if ev.size and _compiled():
+        from generator.compositing import _kernel
+
+        r = fast_uniform(rng, (2, ev.size))
+        p_drop = np.float32(config.edge_invalid_prob)
+        p_fly = np.float32(config.edge_invalid_prob + config.edge_flying_prob)
+        _kernel.edge_artefacts(z, near, far, ev, eu, r[0], r[1], p_drop, p_fly)
+    elif ev.size:
         r = fast_uniform(rng, (2, ev.size))
         drop = r[0] < config.edge_invalid_prob
         fly = ~drop & (r[0] < config.edge_invalid_prob + config.edge_flying_prob)
@@ -447,14 +473,18 @@ def _simulate_tail_compiled(z_all, box, nm, shadow, rng, intr, config, crop, edg
         n = shape[0] * shape[1]
         idx = np.frombuffer(rng.bytes(2 * n), dtype=np.uint16)  # as `fast_normal` draws them
         table = _QUANTILES * np.float32(config.disparity_sigma_px / fb)
-    p = _dropout_p(rows, cols, intr, crop, config, normals, albedo_lum, dropout_p, grazing)
+    if dropout_p is not None:  # the chance dropout is added in the kernel (the same float32 steps)
+        p, chance = dropout_p[rows, cols], np.float32(config.random_dropout_prob)
+    else:
+        p = _dropout_p(rows, cols, intr, crop, config, normals, albedo_lum, dropout_p, grazing)
+        chance = np.float32(-1.0)
     u = fast_uniform(rng, shape)
     lo = math.ceil(config.min_depth_m / config.depth_unit_m - 1e-6)
     hi = math.floor(config.max_depth_m / config.depth_unit_m + 1e-6)
     out = np.empty(z_all.shape, np.int32)
     no_mask = np.zeros((0, 0), bool)
     dropped = _kernel.sensor_tail(
-        z_all, r0, r1, c0, c1, no_mask if nm is None else nm, idx, table, p, u,
+        z_all, r0, r1, c0, c1, no_mask if nm is None else nm, idx, table, p, chance, u,
         no_mask if shadow is None else shadow, 1.0 / config.depth_unit_m, lo, hi, out,
     )  # fmt: skip
     stats = dict(
@@ -486,6 +516,11 @@ def _jitter_edges(z: np.ndarray, edge: np.ndarray, rng: np.random.Generator, sig
     if bv.size == 0:
         return z
     d = fast_normal(rng, (2, bv.size), scale=sigma_px)
+    if _compiled():
+        from generator.compositing import _kernel
+
+        _kernel.jitter_lookup(z, bv, bu, d[0], d[1])
+        return z
     sv = np.clip(np.rint(bv + d[0]).astype(np.intp), 0, z.shape[0] - 1)
     su = np.clip(np.rint(bu + d[1]).astype(np.intp), 0, z.shape[1] - 1)
     z[bv, bu] = z[sv, su]  # the gather completes before the scatter: every lookup reads the input
