@@ -384,7 +384,8 @@ def production(n: int, rounds: int) -> None:
                 f"({wall * 1e3:.2f} ms; best of {rounds} rounds of {n}); CPU-time rate {1.0 / cpu:.1f}/s; "
                 f"{verdict} the target of {target:.0f}/s"
             )
-            print(f"FIGURE composite_production_{kernel}_{w}x{h}_per_s {rate:.1f} composites/s")
+            unit = f"composites/s (target >= {target:.0f})" if kernel == "numba" else "composites/s"
+            print(f"FIGURE composite_production_{kernel}_{w}x{h}_per_s {rate:.1f} {unit}")
             print(f"FIGURE composite_production_{kernel}_{w}x{h}_cpu_per_s {1.0 / cpu:.1f} composites/s")
             print(f"FIGURE composite_production_{kernel}_{w}x{h}_ms {wall * 1e3:.2f} ms")
             shares = r["shares"][kernel]

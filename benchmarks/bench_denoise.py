@@ -1,23 +1,35 @@
-"""Does the standard preset's denoiser pay for itself? One run, the same frame:
+"""Does the standard preset's denoiser pay for itself, and what are the cheapest settings that keep
+its quality? One run, the same frames for every variant:
 
-    python benchmarks/bench_denoise.py [--resolution 320 240] [--reference 1024]
+    python benchmarks/bench_denoise.py [--resolution 320 240] [--frames 3] [--cameras a,b]
+                                       [--reference 1024] [--against REV] [--save DIR]
 
-The demo frame (`generator.render.demo.demo_spec`, hand gripping a can, head_centre camera)
-rendered at the standard preset (16 samples + OpenImageDenoise on the combined image and the light
-layers), without denoising at 16, 32, 64 and 128 samples, and once at `--reference` samples
-without denoising as the reference. Per variant: CPU-s of the steady render (the job's second
-frame; the first also loads kernels and builds the BVH) and the PSNR of the combined image on the
-hand's pixels against the reference (linear values clipped to [0, 1]). The undenoised PSNR at the
-standard preset's CPU time is interpolated (in log time) between the undenoised variants: the
-denoiser pays for itself when the standard preset's PSNR is higher. Cheaper settings: the same
-preset denoised at 4, 8 and 12 samples, and at 16 with the guides' prefilter Fast or None
-(`render.denoise_prefilter`), against the standard's PSNR.
+The demo scene (`generator.render.demo.demo_spec`: hand gripping a textured can) over `--frames`
+frames from `--cameras`, rendered at the standard preset (16 samples, the combined image and the
+light layers denoised by OpenImageDenoise, cropped to the geometry's window), once
+at `--reference` samples without denoising as the reference, and in these variants:
+
+- without denoising at 16, 32, 64 and 128 samples: the denoiser pays for itself when the standard
+  preset's PSNR is higher than the undenoised PSNR at the same CPU time (interpolated in log time);
+- denoised at 4, 8 and 12 samples, and with the guides' other prefilters (Accurate, Fast, None
+  but the preset's; `render.denoise_prefilter`): the cheaper settings searched;
+- the full frame (`render.crop: false`);
+- `--against REV`: the render job of git revision REV on the same spec (what the standard preset
+  cost and gave there), run first and once more last so that machine load hits it like the rest.
+
+Per variant: CPU-s per render (the median over every render but each job's first, which also loads
+kernels and builds the BVH) and the PSNR of the combined image against the reference, on the hand's
+pixels and on all rendered pixels (linear values clipped to [0, 1], the MSE pooled over renders).
+Prints `FIGURE name value unit` lines for make bench.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import statistics
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -33,37 +45,80 @@ from bench_render import render_timings  # noqa: E402
 from generator.dataset.colorspace import encode_srgb8  # noqa: E402
 from generator.render.demo import demo_spec  # noqa: E402
 from generator.render.exr import read_layers  # noqa: E402
-from generator.render.launcher import run_render_job  # noqa: E402
-from generator.scene.spec import save_spec  # noqa: E402
+from generator.render.launcher import blender_command, job_environment, run_render_job  # noqa: E402
+from generator.scene.spec import PRESETS, save_spec, spec_to_dict  # noqa: E402
 
 UNDENOISED = (16, 32, 64, 128)
 CHEAPER = (4, 8, 12)
 """Denoised sample counts below the standard preset's 16: the cheaper settings searched."""
-PREFILTERS = ("Fast", "None")
-"""OIDN guide prefilters other than the standard preset's Accurate."""
+PREFILTERS = tuple(p for p in ("Accurate", "Fast", "None") if p != PRESETS["standard"]["denoise_prefilter"])
+"""OIDN guide prefilters other than the standard preset's."""
 
 
 def figure(name: str, value: float, unit: str) -> None:
     print(f"FIGURE {name} {value:.4g} {unit}", flush=True)
 
 
-def render(folder: Path, resolution, **render) -> tuple[float, dict]:
-    """(CPU-s of the second render, layers of the second frame) of a two-frame job."""
-    spec = demo_spec(folder, frames=2, resolution=resolution, preset="standard",
-                     camera_names=("head_centre",), **render)  # fmt: skip
-    out = run_render_job(save_spec(spec, folder / "spec.json"), [])
-    cpu = [c for _, c in render_timings(out)]
-    exrs = sorted(Path(spec.output).rglob("*.exr"))
-    if len(cpu) < 2 or len(exrs) < 2:
-        raise RuntimeError(f"{folder}: expected two renders, got {len(cpu)} timings and {len(exrs)} EXRs")
-    return cpu[1], read_layers(exrs[1])
+class Run:
+    """The spec's shape shared by every variant: resolution, frames, cameras."""
+
+    def __init__(self, tmp: Path, resolution, frames: int, cameras: tuple[str, ...], old_tree: Path | None):
+        self.tmp, self.resolution, self.frames, self.cameras = tmp, resolution, frames, cameras
+        self.old_tree = old_tree
+
+    def spec(self, folder: Path, **render):
+        return demo_spec(folder, frames=self.frames, resolution=self.resolution, preset="standard",
+                         camera_names=self.cameras, **render)  # fmt: skip
+
+    def render(self, name: str, **render) -> tuple[list[float], list[dict]]:
+        """(CPU-s of every render but the job's first, layers of every render) of variant `name`."""
+        folder = self.tmp / name
+        spec = self.spec(folder, **render)
+        out = run_render_job(save_spec(spec, folder / "spec.json"), [])
+        return self._result(out, spec.output)
+
+    def render_old(self, name: str) -> tuple[list[float], list[dict]]:
+        """The standard preset rendered by the render job of the `--against` tree."""
+        folder = self.tmp / name
+        spec = self.spec(folder)
+        d = spec_to_dict(spec)
+        d["render"].pop("crop", None)  # fields the old tree may not know keep their old default
+        (folder / "spec.json").write_text(json.dumps(d))
+        env = job_environment()
+        env["PYTHONPATH"] = str(self.old_tree)
+        proc = subprocess.run(
+            blender_command("render_job", [str(folder / "spec.json")]),
+            cwd=self.old_tree, env=env, capture_output=True, text=True,
+        )  # fmt: skip
+        if proc.returncode != 0:
+            raise RuntimeError(f"the render job of the --against tree failed: {proc.stderr[-2000:]}")
+        return self._result(proc.stdout + proc.stderr, spec.output)
+
+    def _result(self, output: str, folder: str) -> tuple[list[float], list[dict]]:
+        cpu = [c for _, c in render_timings(output)]
+        exrs = sorted(p for p in Path(folder).rglob("*.exr"))
+        want = self.frames * len(self.cameras)
+        if len(cpu) != want or len(exrs) != want:
+            raise RuntimeError(f"{folder}: expected {want} renders, got {len(cpu)} timings, {len(exrs)} EXRs")
+        return cpu[1:], [read_layers(p) for p in exrs]
 
 
-def psnr(image: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> float:
-    """dB over the (H, W) `mask` pixels of two (H, W, 3) linear images clipped to [0, 1]."""
-    d = np.clip(image[mask], 0, 1) - np.clip(reference[mask], 0, 1)
-    mse = float(np.mean(d.astype(np.float64) ** 2))
-    return 10 * math.log10(1.0 / mse) if mse > 0 else float("inf")
+def psnr(images: list[dict], references: list[dict], mask_of) -> float:
+    """dB of the combined images against the references over `mask_of(reference)` pixels, MSE pooled."""
+    err, n = 0.0, 0
+    for img, ref in zip(images, references):
+        m = mask_of(ref)
+        d = np.clip(img["combined"][m], 0, 1).astype(np.float64) - np.clip(ref["combined"][m], 0, 1)
+        err, n = err + float(np.sum(d**2)), n + d.size
+    return 10 * math.log10(n / err) if err > 0 else float("inf")
+
+
+def hand(layers: dict) -> np.ndarray:
+    return layers["mask_hand"]
+
+
+def rendered(layers: dict) -> np.ndarray:
+    return layers["alpha"] > 0
 
 
 def at_time(points: list[tuple[float, float]], t: float) -> float:
@@ -80,65 +135,81 @@ def _saver(folder: Path | None, res):
     """save(name, layers): the combined image as an sRGB PNG in `folder` (nothing when None)."""
     import cv2
 
-    def save(name: str, layers: dict) -> None:
+    def save(name: str, layers: list[dict]) -> None:
         if folder is not None:
             folder.mkdir(parents=True, exist_ok=True)
-            rgb = encode_srgb8(np.clip(layers["combined"], 0, 1))
+            rgb = encode_srgb8(np.clip(layers[-1]["combined"], 0, 1))
             cv2.imwrite(str(folder / f"denoise_{name}_{res[0]}x{res[1]}.png"), rgb[..., ::-1])
 
     return save
 
 
+def _old_tree(rev: str, tmp: Path) -> Path:
+    tree = tmp / "against"
+    tree.mkdir()
+    archive = subprocess.run(["git", "archive", rev], cwd=REPO, capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+    return tree
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--resolution", type=int, nargs=2, default=(320, 240))
+    p.add_argument("--frames", type=int, default=3, help="frames per variant (the first render is not timed)")
+    p.add_argument("--cameras", default="head_centre,shoulder_same")
     p.add_argument("--reference", type=int, default=1024, help="samples of the undenoised reference")
-    p.add_argument("--quick", action="store_true", help="reference at 256 samples (for make bench)")
-    p.add_argument("--save", type=Path, help="write the renders as sRGB PNGs here")
+    p.add_argument("--against", metavar="REV", help="also render with git revision REV's render job")
+    p.add_argument("--quick", action="store_true", help="2 frames, one camera, reference at 256 samples")
+    p.add_argument("--save", type=Path, help="write each variant's last render as an sRGB PNG here")
     a = p.parse_args(argv)
+    frames, cameras = (2, ("head_centre",)) if a.quick else (max(2, a.frames), tuple(a.cameras.split(",")))
     ref_samples = min(a.reference, 256) if a.quick else a.reference
     res = tuple(a.resolution)
+    tag = f"{res[0]}x{res[1]}"
+    save = _saver(a.save, res)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        _, ref = render(tmp / "ref", res, samples=ref_samples, denoise=False)
-        save = _saver(a.save, res)
+        run = Run(tmp, res, frames, cameras, _old_tree(a.against, tmp) if a.against else None)
+        _, ref = run.render("ref", samples=ref_samples, denoise=False)
         save("reference", ref)
-        mask = ref["mask_hand"]
-        t_std, std = render(tmp / "std", res)
-        p_std = psnr(std["combined"], ref["combined"], mask)
-        save("standard", std)
-        print(f"{res[0]}x{res[1]}, reference {ref_samples} samples undenoised, {int(mask.sum())} hand pixels")
-        print(f"standard (16 samples + denoising): {t_std:.2f} CPU-s, PSNR {p_std:.2f} dB")
-        points = []
+        hand_px = sum(int(hand(r).sum()) for r in ref)
+        print(f"{tag}, {frames} frames x {len(cameras)} cameras ({', '.join(cameras)}), reference "
+              f"{ref_samples} samples undenoised, {hand_px} hand pixels")  # fmt: skip
+        results: dict[str, tuple[float, float, float]] = {}
+
+        def measure(name: str, cpu: list[float], layers: list[dict]) -> tuple[float, float, float]:
+            t = statistics.median(cpu)
+            results[name] = (t, psnr(layers, ref, hand), psnr(layers, ref, rendered))
+            save(name, layers)
+            return results[name]
+
+        old_cpu, old = run.render_old("against_first") if a.against else ([], None)
+        t_std, p_std, q_std = measure("standard", *run.render("standard"))
         for s in UNDENOISED:
-            t, lay = render(tmp / f"raw{s}", res, samples=s, denoise=False)
-            points.append((t, psnr(lay["combined"], ref["combined"], mask)))
-            print(f"undenoised {s} samples: {t:.2f} CPU-s, PSNR {points[-1][1]:.2f} dB")
-        points.sort()
-        p_same = at_time(points, t_std)
+            measure(f"undenoised_{s}", *run.render(f"raw{s}", samples=s, denoise=False))
         for prefilter in PREFILTERS:
-            t, lay = render(tmp / f"pre{prefilter}", res, denoise_prefilter=prefilter)
-            q = psnr(lay["combined"], ref["combined"], mask)
-            save(f"prefilter_{prefilter.lower()}", lay)
-            print(f"standard with prefilter {prefilter}: {t:.2f} CPU-s ({t / t_std:.2f}x standard), "
-                  f"PSNR {q:.2f} dB ({q - p_std:+.2f} dB against standard)")  # fmt: skip
-            figure(f"denoise_prefilter_{prefilter.lower()}_{res[0]}x{res[1]}_psnr", q, "dB")
-            figure(f"denoise_prefilter_{prefilter.lower()}_{res[0]}x{res[1]}_cpu_s", t, "s")
+            layers = run.render(f"pre{prefilter}", denoise_prefilter=prefilter)
+            measure(f"prefilter_{prefilter.lower()}", *layers)
         for s in CHEAPER:
-            t, lay = render(tmp / f"den{s}", res, samples=s)
-            q = psnr(lay["combined"], ref["combined"], mask)
-            print(f"denoised {s} samples: {t:.2f} CPU-s ({t / t_std:.2f}x standard), PSNR {q:.2f} dB "
-                  f"({q - p_std:+.2f} dB against standard)")  # fmt: skip
-            figure(f"denoise_{s}_samples_{res[0]}x{res[1]}_psnr", q, "dB")
-            figure(f"denoise_{s}_samples_{res[0]}x{res[1]}_cpu_s", t, "s")
-        tag = f"{res[0]}x{res[1]}"
-        figure(f"denoise_standard_{tag}_cpu_s", t_std, "s")
-        figure(f"denoise_standard_{tag}_psnr", p_std, "dB")
-        figure(f"denoise_undenoised_same_cpu_{tag}_psnr", p_same, "dB")
+            measure(f"denoised_{s}", *run.render(f"den{s}", samples=s))
+        measure("full_frame", *run.render("full", crop=False))
+        if a.against:
+            more, _ = run.render_old("against_last")
+            measure(f"against_{a.against}", old_cpu + more, old)
+        for name, (t, ph, pr) in results.items():
+            print(f"{name:>22}: {t:6.2f} CPU-s per render ({t / t_std:.2f}x standard), PSNR {ph:.2f} dB "
+                  f"on the hand ({ph - p_std:+.2f}), {pr:.2f} dB on all rendered pixels "
+                  f"({pr - q_std:+.2f})")  # fmt: skip
+            figure(f"denoise_{name}_{tag}_cpu_s", t, "s")
+            figure(f"denoise_{name}_{tag}_psnr_hand", ph, "dB")
+            figure(f"denoise_{name}_{tag}_psnr_rendered", pr, "dB")
+        points = sorted((results[f"undenoised_{s}"][0], results[f"undenoised_{s}"][1]) for s in UNDENOISED)
+        p_same = at_time(points, t_std)
         verdict = "pays for itself" if p_std > p_same else "does NOT pay for itself"
-        print(f"at the standard preset's {t_std:.2f} CPU-s an undenoised render reaches {p_same:.2f} dB: "
-              f"the denoiser {verdict} ({p_std - p_same:+.2f} dB)")  # fmt: skip
-        figure(f"denoise_gain_{tag}", p_std - p_same, "dB")
+        print(f"at the standard preset's {t_std:.2f} CPU-s an undenoised render reaches {p_same:.2f} dB "
+              f"on the hand: the denoiser {verdict} ({p_std - p_same:+.2f} dB)")  # fmt: skip
+        figure(f"denoise_undenoised_same_cpu_{tag}_psnr", p_same, "dB")
+        figure(f"denoise_gain_{tag}", p_std - p_same, "dB (target >= 0: the denoiser pays for itself)")
     return 0
 
 

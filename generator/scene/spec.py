@@ -213,7 +213,7 @@ class RenderSpec:
     """CPU threads for Cycles; 0 = all cores."""
     crop: bool = True
     """Render only the window of the frame that the hand, arm and object project into (plus
-    `blender_scenes.scene.CROP_MARGIN_PX`): the film is transparent, so nothing else is there, and
+    a margin of 16 px, docs/render.md): the film is transparent, so nothing else is there, and
     the denoisers, the compositor graph and the EXR writer then work on the window alone (about
     0.6x a full frame's CPU at 640x480; docs/render.md). The EXR holds the window
     (`generator.dataset.layers.WINDOW_NOTE`); readers and the raw preview give the full frame."""

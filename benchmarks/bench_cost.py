@@ -1,0 +1,158 @@
+"""CPU-seconds per sample of a real build at the production preset (standard, 640x480), end to end.
+
+    python benchmarks/bench_cost.py [--frames 4] [--against REV] [--quick]
+
+Builds a small config shaped like `configs/synthhands.yaml` (standard preset, 640x480, five
+cameras, every 5th frame, one composite per render, raw layers kept): one free-hand scene and one
+scene with an object, `--frames` frames each, with the SR300 colour camera rendered
+(`render.color_camera: true`, the default) and without it (colour view warped). `synthhands build
+--workers 1` runs as a child process; its CPU-s are those of the whole process tree (the build, its
+pool worker and every Blender job, reaped), over the samples it wrote. The assets are built first
+and one small untimed build warms the page cache.
+
+A scene's fixed cost (Blender's start, the scene build, motion synthesis and grasp planning) is
+shared by its frames x cameras; production scenes have 40 frames (200 renders), these few. So the
+figure is also given per sample as it would be with 40-frame scenes: the job's CPU-s outside its
+renders (from the render logs: the process's CPU less the sum of the `TIMING frame` CPU-s) spread
+over 200 samples instead of `--frames` x 5.
+
+`--against REV`: the same builds with git revision REV (exported to a temporary folder), in the
+same run, so that the before/after ratio comes from one machine state. Prints `FIGURE name value
+unit` lines for `make bench`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+TARGET_CPU_S = 4.5
+"""CPU-s per sample at the standard preset, 640x480 (issue 16: half of the 8.5 measured before)."""
+PRODUCTION_FRAMES = 40
+CAMERAS = ["head_centre", "head_side", "shoulder_same", "shoulder_other", "chest"]
+
+
+def config(frames: int, color_camera: bool) -> dict:
+    return {
+        "name": "cost",
+        "seed": 11,
+        "groups": [
+            {"sex": "female", "with_object": False, "scenes": 1},
+            {"sex": "male", "with_object": True, "scenes": 1},
+        ],
+        "frames_per_scene": frames,
+        "frame_step": 5,
+        "cameras": CAMERAS,
+        "render": {"resolution": [640, 480], "preset": "standard", "color_camera": color_camera},
+        "composites_per_render": 1,
+        "scenes_per_shard": 1,
+        "raw_layers": True,
+    }
+
+
+def build(tree: Path, cfg: Path, out: Path) -> tuple[float, float]:
+    """(wall s, CPU-s of the whole process tree) of `synthhands build` from code tree `tree`."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    proc = subprocess.run(
+        [sys.executable, "-m", "synthhands", "build", str(cfg), "--out", str(out), "--workers", "1"],
+        cwd=tree, env=env, capture_output=True, text=True,
+    )  # fmt: skip
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        sys.exit(f"build from {tree} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def job_overhead(out: Path) -> tuple[float, int]:
+    """(CPU-s of the render jobs outside their renders, number of jobs) from the build's logs; the
+    render logs name each render's CPU-s (`TIMING frame`) and the job's own (`TIMING job`)."""
+    fixed, jobs = 0.0, 0
+    for log in (out / "logs").glob("render-*.log"):
+        text = log.read_text()
+        job = re.search(r"^TIMING job [\d.]+ ([\d.]+)$", text, re.M)
+        if job is None:
+            continue
+        renders = sum(float(c) for c in re.findall(r"^TIMING frame \S+ \S+ [\d.]+ ([\d.]+)$", text, re.M))
+        fixed, jobs = fixed + float(job.group(1)) - renders, jobs + 1
+    return fixed, jobs
+
+
+def measure(label: str, tree: Path, tmp: Path, frames: int, color_camera: bool) -> dict[str, float]:
+    cfg = tmp / f"cost_{color_camera}.yaml"
+    cfg.write_text(yaml.safe_dump(config(frames, color_camera)))
+    out = tmp / f"out_{label}_{color_camera}_{time.monotonic_ns()}"
+    wall, cpu = build(tree, cfg, out)
+    samples = 2 * frames * len(CAMERAS)
+    fixed, jobs = job_overhead(out)
+    per_sample = cpu / samples
+    colour = "rendered" if color_camera else "warped"
+    text = (
+        f"{label}, colour camera {colour}: {samples} samples, {wall:.0f} s wall, {cpu:.0f} CPU-s: "
+        f"{per_sample:.2f} CPU-s per sample"
+    )
+    at_40 = None
+    if jobs:  # a tree whose render job reports its own CPU-s (`TIMING job`)
+        at_40 = (cpu - fixed) / samples + fixed / jobs / (PRODUCTION_FRAMES * len(CAMERAS))
+        text += (
+            f"; the render jobs' fixed part {fixed / jobs:.1f} CPU-s per scene, so {at_40:.2f} CPU-s "
+            f"per sample with {PRODUCTION_FRAMES}-frame scenes"
+        )
+    print(text, flush=True)
+    return {"per_sample": per_sample, "at_40": at_40}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--frames", type=int, default=4, help="frames per scene (2 scenes, 5 cameras)")
+    p.add_argument("--against", metavar="REV", help="also build with git revision REV, in the same run")
+    p.add_argument("--quick", action="store_true", help="2 frames per scene, colour camera rendered only")
+    a = p.parse_args()
+    frames = 2 if a.quick else a.frames
+    colours = (True,) if a.quick else (True, False)
+    subprocess.run([sys.executable, "-m", "synthhands", "assets", "build"], cwd=ROOT, check=True,
+                   capture_output=True)  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        trees = {"this tree": ROOT}
+        if a.against:
+            old = tmp / "against"
+            old.mkdir()
+            archive = subprocess.run(["git", "archive", a.against], cwd=ROOT, capture_output=True, check=True)
+            subprocess.run(["tar", "-x", "-C", str(old)], input=archive.stdout, check=True)
+            trees[a.against] = old
+        warm = tmp / "warm.yaml"
+        cheap = config(1, True)
+        cheap["render"].update(resolution=[160, 120], preset="draft")  # caches warm, little CPU
+        warm.write_text(yaml.safe_dump(cheap))
+        build(ROOT, warm, tmp / "warm")
+        results = {}
+        for color_camera in colours:
+            for label, tree in trees.items():  # interleaved: this tree, REV, per colour setting
+                results[label, color_camera] = measure(label, tree, tmp, frames, color_camera)
+    for (label, color_camera), r in results.items():
+        tag = ("" if label == "this tree" else "against_") + ("color_camera" if color_camera else "warped")
+        print(f"FIGURE cost_{tag}_cpu_s_per_sample {r['per_sample']:.3f} CPU-s (target <= {TARGET_CPU_S})")
+        if r["at_40"] is not None:
+            print(f"FIGURE cost_{tag}_cpu_s_per_sample_40_frames {r['at_40']:.3f} CPU-s")
+        if a.against and label == "this tree":
+            ratio = r["per_sample"] / results[a.against, color_camera]["per_sample"]
+            print(f"colour camera {'rendered' if color_camera else 'warped'}: this tree at {ratio:.2f}x the "
+                  f"CPU-s per sample of {a.against}")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
