@@ -14,6 +14,11 @@ pair (each 1-worker build with the 2-worker build right after it); reported: the
 pairs with their min and max, beside the target (>= 90 %). Also prints the time split of a shard
 task (render job vs compositing and encoding) from the 1-worker builds' logs. Prints `FIGURE name
 value unit` lines for `make bench`.
+
+`--executors`: instead, the `--quick` build with 2 workers through `--executor local`, `ray` (a
+local Ray instance) and `slurm` (submitit's local executor), interleaved, `--repeats` of each:
+what each executor's task handling costs beside the local pool (the cost model's Ray and Slurm
+rows in docs/dataset.md).
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -66,29 +72,44 @@ PINNED = {
 TARGET_EFFICIENCY = 90.0
 
 
-def run_build(cfg_path: Path, out: Path, workers: int) -> float:
+def run_build(cfg_path: Path, out: Path, workers: int, executor: str = "local") -> float:
     start = time.perf_counter()
     proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "synthhands",
-            "build",
-            str(cfg_path),
-            "--out",
-            str(out),
-            "--workers",
-            str(workers),
-        ],
+        [sys.executable, "-m", "synthhands", "build", str(cfg_path), "--out", str(out), "--workers",
+         str(workers), "--executor", executor],
         cwd=ROOT,
         capture_output=True,
         text=True,
         env={**os.environ, **PINNED},
-    )
+    )  # fmt: skip
     elapsed = time.perf_counter() - start
     if proc.returncode != 0:
         sys.exit(f"build failed:\n{proc.stdout}\n{proc.stderr}")
     return elapsed
+
+
+def executors(cfg_path: Path, tmp: Path, samples: int, repeats: int) -> None:
+    """Wall and CPU-s per sample of the same 2-worker build with each executor, interleaved:
+    what Ray's and Slurm's task handling add to a local build (Slurm through submitit's local
+    executor, which runs the same submission path as a cluster's job array)."""
+    times: dict[str, list[tuple[float, float]]] = {"local": [], "ray": [], "slurm": []}
+    for k in range(repeats):
+        for name in times:
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            wall = run_build(cfg_path, tmp / f"{name}_{k}", 2, name)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+            times[name].append((wall, cpu))
+            shutil.rmtree(tmp / f"{name}_{k}", ignore_errors=True)
+    local_wall = statistics.median(w for w, _ in times["local"])
+    local_cpu = statistics.median(c for _, c in times["local"])
+    for name, runs in times.items():
+        wall, cpu = statistics.median(w for w, _ in runs), statistics.median(c for _, c in runs)
+        print(f"executor {name}: {wall:.1f} s wall ({wall / local_wall:.2f}x local), {cpu / samples:.3f} "
+              f"CPU-s per sample ({cpu / local_cpu:.2f}x local; the build process tree, Ray's "
+              f"daemons only as far as they are its children), median of {len(runs)}")  # fmt: skip
+        print(f"FIGURE build_{name}_wall_vs_local {wall / local_wall:.3f} x")
+        print(f"FIGURE build_{name}_cpu_s_per_sample {cpu / samples:.3f} CPU-s")
 
 
 def render_share(folder: Path) -> float | None:
@@ -107,6 +128,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="4 scenes x 2 frames at 160x120, 2 pairs")
     parser.add_argument("--full", action="store_true", help="8 scenes x 2 frames at 320x240, 3 pairs")
     parser.add_argument("--repeats", type=int, default=0, help="timed builds per worker count")
+    parser.add_argument("--executors", action="store_true",
+                        help="instead: the --quick build with --executor local, ray and slurm")  # fmt: skip
     args = parser.parse_args()
     # --full: more shards than workers by 4x, as a real build has (thousands), so that the last
     # shard's tail weighs less; --quick: the same shape, smaller
@@ -126,6 +149,8 @@ def main() -> None:
                        capture_output=True)  # fmt: skip
         t = run_build(cfg_path, tmp / "warmup", 2)
         print(f"warm-up build (2 workers, untimed): {t:.1f} s", flush=True)
+        if args.executors:
+            return executors(cfg_path, tmp, samples, repeats)
         for k in range(repeats):
             for workers in (1, 2):
                 out = tmp / f"w{workers}_{k}"
