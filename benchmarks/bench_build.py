@@ -105,10 +105,11 @@ def executors(cfg_path: Path, tmp: Path, samples: int, repeats: int) -> None:
     local_cpu = statistics.median(c for _, c in times["local"])
     for name, runs in times.items():
         wall, cpu = statistics.median(w for w, _ in runs), statistics.median(c for _, c in runs)
-        print(f"executor {name}: {wall:.1f} s wall ({wall / local_wall:.2f}x local), {cpu / samples:.3f} "
-              f"CPU-s per sample ({cpu / local_cpu:.2f}x local; the build process tree, Ray's "
-              f"daemons only as far as they are its children), median of {len(runs)}")  # fmt: skip
+        print(f"executor {name}: {wall:.1f} s wall ({wall / local_wall:.2f}x local), median of {len(runs)}")
         print(f"FIGURE build_{name}_wall_vs_local {wall / local_wall:.3f} x")
+        if name == "ray":  # Ray's workers are children of its raylet, not of the build: not counted
+            continue
+        print(f"  {cpu / samples:.3f} CPU-s per sample ({cpu / local_cpu:.2f}x local)")
         print(f"FIGURE build_{name}_cpu_s_per_sample {cpu / samples:.3f} CPU-s")
 
 
