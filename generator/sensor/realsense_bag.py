@@ -46,6 +46,10 @@ STREAM_INFO_MSG = "uint32 fps\nstring encoding\nbool is_recommended\n"
 _STREAM_RE = re.compile(r"^/device_0/sensor_(\d+)/(Depth|Color)_0/")
 
 
+DRAIN_MS = 1000
+"""How long reading goes on after playback has stopped, for framesets still in the pipeline."""
+
+
 class BagError(ValueError):
     """A recording that cannot be read; the message names the file."""
 
@@ -221,9 +225,11 @@ class _RealSenseRecording(BagRecording):
         return pipe, playback
 
     def _next(self, pipe, playback, n: int):
-        """The next frameset, or None at the end of the file (playback stopped, or no frame for
-        `timeout_ms`); polled in short waits so that the end is seen at once."""
-        waited = 0
+        """The next frameset, or None at the end of the file (playback stopped and nothing more
+        for `DRAIN_MS`, or no frame for `timeout_ms`), polled in short waits. Playback stops when
+        it has read the file, which can be before the pipeline has handed out its last framesets
+        (seen on a loaded machine: the last frame lost), so the end waits for the queue to drain."""
+        waited = stopped = 0
         while True:
             try:
                 ok, frames = pipe.try_wait_for_frames(100)
@@ -232,7 +238,11 @@ class _RealSenseRecording(BagRecording):
             if ok:
                 return frames
             waited += 100
-            if playback.current_status() == self.rs.playback_status.stopped or waited >= self.timeout_ms:
+            if playback.current_status() == self.rs.playback_status.stopped:
+                stopped += 100
+                if stopped >= DRAIN_MS:
+                    return None
+            elif waited >= self.timeout_ms:
                 return None
 
     def _color(self, c) -> np.ndarray | None:
