@@ -53,6 +53,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--worker":
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
+from revisions import export  # noqa: E402
 
 try:  # this tree's layout
     from generator.compositing.bank import AugmentationBank
@@ -282,10 +283,7 @@ def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
     interleaved round by round (best of `rounds`), in `mode` (see `worker`)."""
     root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(
-            ["git", "archive", rev, "generator", "handmodel"], cwd=root, capture_output=True, check=True
-        ).stdout
-        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        export(rev, Path(tmp), ("generator", "handmodel"))
         trees = {"numba": (str(root), "numba"), "numpy": (str(root), "numpy"), rev: (tmp, "numpy")}
         procs = {
             name: subprocess.Popen(

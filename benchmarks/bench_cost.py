@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 import yaml
+from revisions import export
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_CPU_S = 4.5
@@ -128,11 +129,7 @@ def main() -> int:
         tmp = Path(tmp)
         trees = {"this tree": ROOT}
         if a.against:
-            old = tmp / "against"
-            old.mkdir()
-            archive = subprocess.run(["git", "archive", a.against], cwd=ROOT, capture_output=True, check=True)
-            subprocess.run(["tar", "-x", "-C", str(old)], input=archive.stdout, check=True)
-            trees[a.against] = old
+            trees[a.against] = export(a.against, tmp / "against")
         warm = tmp / "warm.yaml"
         cheap = config(1, True)
         cheap["render"].update(resolution=[160, 120], preset="draft")  # caches warm, little CPU

@@ -41,6 +41,7 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from bench_render import render_timings  # noqa: E402
+from revisions import export  # noqa: E402
 
 from generator.dataset.colorspace import encode_srgb8  # noqa: E402
 from generator.render.demo import demo_spec  # noqa: E402
@@ -144,14 +145,6 @@ def _saver(folder: Path | None, res):
     return save
 
 
-def _old_tree(rev: str, tmp: Path) -> Path:
-    tree = tmp / "against"
-    tree.mkdir()
-    archive = subprocess.run(["git", "archive", rev], cwd=REPO, capture_output=True, check=True).stdout
-    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
-    return tree
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--resolution", type=int, nargs=2, default=(320, 240))
@@ -169,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     save = _saver(a.save, res)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        run = Run(tmp, res, frames, cameras, _old_tree(a.against, tmp) if a.against else None)
+        run = Run(tmp, res, frames, cameras, export(a.against, tmp / "against") if a.against else None)
         _, ref = run.render("ref", samples=ref_samples, denoise=False)
         save("reference", ref)
         hand_px = sum(int(hand(r).sum()) for r in ref)

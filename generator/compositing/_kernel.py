@@ -108,6 +108,14 @@ def _quantize(z, inv_unit, lo, hi):
 
 
 @nb.njit(cache=True, nogil=True)
+def _black_out(shadow, out):
+    """out[i] = 0 where the projector's shadow falls (1-D views; shadow empty: none)."""
+    for i in range(shadow.size):
+        if shadow[i]:
+            out[i] = 0
+
+
+@nb.njit(cache=True, nogil=True)
 def _noisy_row(z, idx, table, p, chance, u, shadow, inv_unit, lo, hi, out):
     """One row of `sensor_tail` where every pixel is simulated (1-D views; shadow empty: none);
     the dropped count."""
@@ -122,10 +130,7 @@ def _noisy_row(z, idx, table, p, chance, u, shadow, inv_unit, lo, hi, out):
             v = np.float32(0.0)
             dropped += 1
         out[i] = _quantize(v, inv_unit, lo, hi)
-    if shadow.size:
-        for i in range(z.size):
-            if shadow[i]:
-                out[i] = 0
+    _black_out(shadow, out)
     return dropped
 
 
@@ -148,10 +153,7 @@ def _masked_row(z, nm, idx, table, p, chance, u, shadow, inv_unit, lo, hi, out):
                 v = np.float32(0.0)
                 dropped += 1
         out[i] = _quantize(v, inv_unit, lo, hi)
-    if shadow.size:
-        for i in range(z.size):
-            if shadow[i]:
-                out[i] = 0
+    _black_out(shadow, out)
     return dropped
 
 

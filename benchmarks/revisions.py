@@ -1,0 +1,16 @@
+"""An older revision of this repository as a code tree, for the benchmarks' `--against REV`."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def export(rev: str, dest: Path, paths: tuple[str, ...] = ()) -> Path:
+    """Git revision `rev` (only `paths` when given) extracted into `dest` (created); returns it."""
+    dest.mkdir(parents=True, exist_ok=True)
+    archive = subprocess.run(["git", "archive", rev, *paths], cwd=REPO, capture_output=True, check=True)
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive.stdout, check=True)
+    return dest
