@@ -258,17 +258,36 @@ def encode_raw_sample(key: str, layers: dict[str, np.ndarray], annotation: Annot
     return {
         "__key__": key,
         "json": _annotation_json(annotation, key),
-        "layers.npz": encode_npz(dict(layers), f"{key}.layers.npz"),
+        "layers.npz": encode_npz(_as_stored(layers), f"{key}.layers.npz"),
     }
 
 
+def _as_stored(layers: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The layers as `layers.npz` stores them: a float32 layer whose every value is a half float
+    as float16, the rest unchanged. The render job writes colour layers as half floats
+    (`RenderSpec.exr_half`), so storing them as float32 doubled their bytes and the deflate time
+    for nothing; the check keeps it lossless for any other input (depth, normals, UV, full-float
+    renders stay float32)."""
+    out = {}
+    for name, a in layers.items():
+        if a.dtype == np.float32:
+            half = a.astype(np.float16)
+            if np.array_equal(half.astype(np.float32), a):  # NaNs were refused by validate_layers
+                a = half
+        out[name] = a
+    return out
+
+
 def decode_raw_sample(sample: dict) -> tuple[dict[str, np.ndarray], dict]:
-    """Inverse of encode_raw_sample: (layers by name, annotation)."""
+    """Inverse of encode_raw_sample: (layers by name, annotation); float16 layers come back as the
+    layer contract's float32, exactly."""
     key = sample.get("__key__", "?")
     for entry in ("layers.npz", "json"):
         if entry not in sample:
             raise SampleError(f"{key}: raw sample has no {entry} entry")
-    return decode_npz(sample["layers.npz"], f"{key}.layers.npz"), decode_annotation(sample["json"], key)
+    layers = decode_npz(sample["layers.npz"], f"{key}.layers.npz")
+    layers = {k: v.astype(np.float32) if v.dtype == np.float16 else v for k, v in layers.items()}
+    return layers, decode_annotation(sample["json"], key)
 
 
 def decode_any(sample: dict, images=None) -> tuple[dict[str, np.ndarray], dict]:

@@ -28,7 +28,8 @@ INVALID_DEPTH_ABOVE = 1e5
 """Depth beyond this many metres is Blender's 'no geometry' value (about 1e10): becomes 0."""
 
 
-def _channels(path: Path) -> dict[str, np.ndarray]:
+def _channels(path: Path) -> tuple[dict[str, np.ndarray], tuple | None]:
+    """(channels by name, the render window `((x0, y0, x1, y1), W, H)` or None for a full frame)."""
     import OpenEXR
 
     if not path.is_file():
@@ -42,20 +43,29 @@ def _channels(path: Path) -> dict[str, np.ndarray]:
         note = f.parts[0].header.get("Note", "")
     except Exception as err:  # OpenEXR raises plain exceptions for truncated files
         raise LayerError(f"{path}: cannot read EXR: {err}") from None
-    return _into_frame(out, note, path) if note.startswith(WINDOW_NOTE) else out
+    return out, (_window(out, note, path) if note.startswith(WINDOW_NOTE) else None)
 
 
-def _into_frame(ch: dict[str, np.ndarray], note: str, path: Path) -> dict[str, np.ndarray]:
-    """The channels of a windowed render (`layers.WINDOW_NOTE`) put back into the full frame,
-    0 (no geometry, no light, no coverage) outside the window."""
-    (x0, y0, x1, y1), w, h = parse_window_note(note, str(path))
-    out = {}
+def _window(ch: dict[str, np.ndarray], note: str, path: Path) -> tuple:
+    """The render window that `note` names, `((x0, y0, x1, y1), W, H)`, checked against every channel."""
+    window = parse_window_note(note, str(path))
+    (x0, y0, x1, y1), _, _ = window
     for name, a in ch.items():
         if a.shape[:2] != (y1 - y0, x1 - x0):
             raise LayerError(
                 f"{path}: channel {name!r} is {a.shape[1]}x{a.shape[0]}, "
                 f"its render window {x0, y0, x1, y1} is {x1 - x0}x{y1 - y0}"
             )
+    return window
+
+
+def _into_frame(layers: dict[str, np.ndarray], window: tuple) -> dict[str, np.ndarray]:
+    """The layers of a windowed render (`layers.WINDOW_NOTE`) put into the full frame: 0 (no
+    geometry, no light, no coverage, no mask) outside the window, which is what every layer of a
+    full-frame render holds there."""
+    (x0, y0, x1, y1), w, h = window
+    out = {}
+    for name, a in layers.items():
         full = np.zeros((h, w) + a.shape[2:], a.dtype)
         full[y0:y1, x0:x1] = a
         out[name] = full
@@ -76,9 +86,17 @@ def _get(ch: dict, path: Path, name: str) -> np.ndarray:
 
 
 def read_layers(path: str | Path) -> dict[str, np.ndarray]:
-    """The layers of one (frame, camera) EXR as float32/bool arrays (keys: `LAYER_NAMES`)."""
+    """The layers of one (frame, camera) EXR as float32/bool arrays (keys: `LAYER_NAMES`).
+
+    A windowed render is converted inside its window and padded last: every conversion maps the
+    empty film's zeros to zeros, so the result is the same and the work shrinks with the window."""
     path = Path(path)
-    ch = _channels(path)
+    ch, window = _channels(path)
+    out = _layers(ch, path)
+    return _into_frame(out, window) if window is not None else out
+
+
+def _layers(ch: dict[str, np.ndarray], path: Path) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     for name in RGB_LAYERS:
         out[name] = np.ascontiguousarray(_get(ch, path, name)[..., :3])

@@ -89,7 +89,11 @@ def test_raw_sample_round_trip_and_deterministic_npz():
         want = {"f": np.float32, "b": bool, "u": np.uint8}[v.dtype.kind]
         assert back[k].dtype == want and np.array_equal(back[k], v.astype(want)), k
     with np.load(__import__("io").BytesIO(a["layers.npz"])) as z:  # plain numpy reads it too
-        assert z["depth"].dtype == np.float32
+        stored = {k: z[k].dtype for k in z.files}
+    # half-float layers (what the render job writes) are stored as float16; layers with values a
+    # half float cannot hold (depth in metres, the fixture's combined = k/255) stay float32
+    assert stored["albedo"] == np.float16 and stored["diffuse_light"] == np.float16, stored
+    assert stored["depth"] == np.float32 and stored["combined"] == np.float32, stored
     with pytest.raises(codec.SampleError, match="mask_hand"):
         codec.encode_raw_sample(ann.key, dict(layers, mask_hand=layers["mask_hand"].astype(np.float32)), ann)
     with pytest.raises(codec.SampleError, match="missing layer"):
