@@ -12,7 +12,11 @@ thread count, so cv2 in the compositing runs on one thread) to 1, so that N work
 Scaling efficiency = (samples/s with 2 workers) / (2 x samples/s with 1), computed per interleaved
 pair (each 1-worker build with the 2-worker build right after it); reported: the median of the
 pairs with their min and max, beside the target (>= 90 %). Also prints the time split of a shard
-task (render job vs compositing and encoding) from the 1-worker builds' logs. Prints `FIGURE name
+task (render job vs compositing and encoding) from the 1-worker builds' logs, and how much longer
+the same scene tasks took beside another worker than alone (from both builds' shard logs): 1 / that
+slowdown is the most a work-conserving pool can reach on this machine, so the figure says how much
+of the loss is the machine's (shared memory and caches, other load) and how much the build's
+(the last shard's tail, its serial start and end). Prints `FIGURE name
 value unit` lines for `make bench`.
 
 `--executors`: instead, the `--quick` build with 2 workers through `--executor local`, `ray` (a
@@ -113,15 +117,26 @@ def executors(cfg_path: Path, tmp: Path, samples: int, repeats: int) -> None:
         print(f"FIGURE build_{name}_cpu_s_per_sample {cpu / samples:.3f} CPU-s")
 
 
-def render_share(folder: Path) -> float | None:
-    render_s = total_s = 0.0
+def scene_timings(folder: Path) -> list[dict]:
+    """The `timing` lines of a build's shard logs: per scene its render_s and total_s (seconds)."""
+    out = []
     for log in (folder / "logs").glob("*.log"):
         for line in log.read_text().splitlines():
             if line.startswith("  timing "):
-                timing = json.loads(line.split("timing ", 1)[1])
-                render_s += timing["render_s"]
-                total_s += timing["total_s"]
-    return render_s / total_s if total_s > 0 else None
+                out.append(json.loads(line.split("timing ", 1)[1]))
+    return out
+
+
+def render_share(timings: list[dict]) -> float | None:
+    total_s = sum(t["total_s"] for t in timings)
+    return sum(t["render_s"] for t in timings) / total_s if total_s > 0 else None
+
+
+def side_by_side(one: list[dict], two: list[dict]) -> float:
+    """How much longer the same scene tasks took in the 2-worker build than in the 1-worker one
+    (their summed total_s, ratio): what sharing the machine's memory, caches and whatever else
+    runs there costs each worker. 1 / this bounds the scaling a work-conserving pool can reach."""
+    return sum(t["total_s"] for t in two) / sum(t["total_s"] for t in one)
 
 
 def main() -> None:
@@ -140,6 +155,7 @@ def main() -> None:
     samples = scenes * frames * 5 * cfg["composites_per_render"]
     print(f"load average at the start {os.getloadavg()} (cores here: {os.cpu_count()})", flush=True)
     times: dict[int, list[float]] = {1: [], 2: []}
+    timings: dict[int, list[list[dict]]] = {1: [], 2: []}
     shares = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -160,8 +176,9 @@ def main() -> None:
                 print(
                     f"pair {k + 1}, {workers} worker(s): {t:.1f} s ({samples / t:.3f} samples/s)", flush=True
                 )
+                timings[workers].append(scene_timings(out))
                 if workers == 1:
-                    share = render_share(out)
+                    share = render_share(timings[1][-1])
                     if share is not None:
                         shares.append(share)
                 shutil.rmtree(out, ignore_errors=True)
@@ -186,9 +203,19 @@ def main() -> None:
         f"{eff:.0f} % (min {min(pairs):.0f}, max {max(pairs):.0f}), {verdict} the target "
         f">= {TARGET_EFFICIENCY:.0f} %"
     )
+    slow = [side_by_side(a, b) for a, b in zip(timings[1], timings[2], strict=True)]
+    bound = 100 / statistics.median(slow)
+    print(
+        f"the scene tasks took {', '.join(f'{x:.3f}' for x in slow)}x as long beside another worker "
+        f"as alone (per pair): a work-conserving pool can reach at most {bound:.0f} % here; the build "
+        f"reached {eff / bound * 100:.0f} % of that (the rest: the last shard's tail, the serial start, "
+        "the end)"
+    )
     print(
         f"load average at the end {os.getloadavg()} (other processes on the machine lower the 2-worker rate)"
     )
+    print(f"FIGURE build_side_by_side_slowdown {statistics.median(slow):.3f} x")
+    print(f"FIGURE build_scaling_bound {bound:.1f} % (1 / the slowdown)")
     print(f"FIGURE build_samples_per_s_1worker {rate1:.3f} samples/s")
     print(f"FIGURE build_samples_per_s_2workers {rate2:.3f} samples/s")
     print(f"FIGURE build_scaling_efficiency {eff:.1f} % (target >= {TARGET_EFFICIENCY:.0f} %)")
