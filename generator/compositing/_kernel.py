@@ -12,32 +12,31 @@ and each kernel on its own.
 Loops are kept simple on purpose: a loop of arithmetic and selects only (no gather, no early
 exit) vectorises, while one that also gathers or scatters runs scalar at 2-10 ns a pixel, no
 faster than the numpy passes it replaces. So the splat computes a row's cells in one loop and
-scatters in another, the noise looks its levels up in one loop and adds them in another, and
-lookups that cv2 does as fast (nearest remaps, the 3x3 morphology) stay with cv2.
+scatters in another, the noise looks its levels up in one loop and adds them in another, the
+depth edges' 3x3 extremes are separable (three rows per column, then three columns) with the
+border columns apart so that the inner loops need no clamps, and lookups that cv2 does as fast
+(nearest remaps, bilinear remaps: a loop with cv2's fixed-point weights gives its bytes but runs
+3x slower) stay with cv2. The random draws of whole images come from SplitMix64 of the pixel's
+index (`sensor._random`), computed where they are used.
 
 Which path runs: `SYNTHHANDS_COMPOSITOR_KERNEL=numba` (the default) or `numpy` (the reference),
-read at every call (`enabled`), so a test or a benchmark can switch within one process. Compiled
+read at every call (`enabled`, which lives in `generator.dataset._switch` so that the layers'
+validation reads it too), so a test or a benchmark can switch within one process. Compiled
 with `cache=True`: the first process compiles (a few seconds, once per machine and numba version,
 into `__pycache__`), later ones and a build's workers load the compiled code.
 """
 
 from __future__ import annotations
 
-import os
-
 import numba as nb
 import numpy as np
 
-ENV = "SYNTHHANDS_COMPOSITOR_KERNEL"
+from generator.dataset import _switch
+
+ENV = _switch.ENV
 """Environment variable that selects the path: `numba` (default) or `numpy`."""
-
-
-def enabled() -> bool:
-    """True when the compiled kernels run (`SYNTHHANDS_COMPOSITOR_KERNEL`, default numba)."""
-    value = os.environ.get(ENV, "numba").strip().lower()
-    if value not in ("numba", "numpy"):
-        raise ValueError(f"{ENV}={value!r}: expected 'numba' or 'numpy'")
-    return value == "numba"
+enabled = _switch.enabled
+"""True when the compiled kernels run (`generator.dataset._switch.enabled`)."""
 
 
 @nb.njit(cache=True, nogil=True)
@@ -399,32 +398,125 @@ def masked_channels(img, m, n):
 
 
 @nb.njit(cache=True, nogil=True)
-def jitter_lookup(z, bv, bu, dv, du):
-    """`sr300._jitter_edges`' shifted lookup, in place on z (h, w) float32: every band pixel
-    (bv, bu) ((n,) intp) takes z at (rint(bv + dv), rint(bu + du)) (float64 sums of the (n,)
-    float32 draws, clipped to the image), all read before any is written."""
+def jitter_band(z, edge, key, table):
+    """`sr300._jitter_edges` in one pass, in place on z (h, w) float32 (any strides): the k-th
+    pixel (row-major) of the 1-px band around `edge` (h, w) bool (its 3x3 dilation, cut at the
+    border) takes z at (rint(v + table[o & 0xFFFF]), rint(u + table[(o >> 16) & 0xFFFF])), o the
+    k-th output of the counter stream `key` (float64 sums, clipped to the box); every lookup
+    reads z as it was. table (65536,) float32: the shift's normal quantiles. Returns the band's
+    pixel count."""
     h, w = z.shape
-    vals = np.empty(bv.size, np.float32)
-    for i in range(bv.size):
-        sv = min(max(np.intp(np.rint(np.float64(bv[i]) + np.float64(dv[i]))), 0), h - 1)
-        su = min(max(np.intp(np.rint(np.float64(bu[i]) + np.float64(du[i]))), 0), w - 1)
-        vals[i] = z[sv, su]
-    for i in range(bv.size):
-        z[bv[i], bu[i]] = vals[i]
+    src = z.copy()
+    cols = np.empty(w, np.bool_)
+    k = 0
+    for y in range(h):
+        a, b, c = edge[max(y - 1, 0)], edge[y], edge[min(y + 1, h - 1)]
+        for x in range(w):
+            cols[x] = a[x] | b[x] | c[x]
+        for x in range(w):
+            if not (cols[max(x - 1, 0)] | cols[x] | cols[min(x + 1, w - 1)]):
+                continue
+            o = _splitmix(key, k)
+            k += 1
+            dv, du = table[o & np.uint64(0xFFFF)], table[(o >> np.uint64(16)) & np.uint64(0xFFFF)]
+            sv = min(max(np.intp(np.rint(np.float64(y) + np.float64(dv))), 0), h - 1)
+            su = min(max(np.intp(np.rint(np.float64(x) + np.float64(du))), 0), w - 1)
+            z[y, x] = src[sv, su]
+    return k
 
 
 @nb.njit(cache=True, nogil=True)
-def edge_artefacts(z, near, far, ev, eu, r0, r1, p_drop, p_drop_fly):
-    """`sr300.simulate_depth`'s edge artefacts, in place on z (h, w) float32: edge pixel i at
-    (ev[i], eu[i]) reads 0 where r0[i] < p_drop, else near + r1 (far - near) where r0[i] <
-    p_drop_fly (a flying pixel), else keeps its depth (r0, r1 (n,) float32 draws; the
-    probabilities float32, as numpy compares them)."""
-    for i in range(ev.size):
-        y, x = ev[i], eu[i]
-        if r0[i] < p_drop:
-            z[y, x] = np.float32(0.0)
-        elif r0[i] < p_drop_fly:
-            z[y, x] = near[y, x] + r1[i] * (far[y, x] - near[y, x])
+def edge_artefacts(z, edge, near, far, key, p_drop, p_drop_fly):
+    """`sr300.simulate_depth`'s edge artefacts, in place on z (h, w) float32: the k-th edge pixel
+    (row-major where `edge` (h, w) bool is set) draws r0, r1 (`sensor._random.uniform_pairs`:
+    output k of the counter stream `key`, its top and its middle 24 bits) and reads 0 where
+    r0 < p_drop, else near + r1 (far - near) where r0 < p_drop_fly (a flying pixel), else keeps
+    its depth (near, far (h, w) float32: `depth_edges`' maps; the probabilities float32, as
+    numpy compares them). Returns the edge pixel count."""
+    h, w = z.shape
+    scale = np.float32(2.0**-24)
+    k = 0
+    for y in range(h):
+        for x in range(w):
+            if not edge[y, x]:
+                continue
+            o = _splitmix(key, k)
+            k += 1
+            r0 = np.float32(o >> np.uint64(40)) * scale
+            r1 = np.float32((o >> np.uint64(16)) & np.uint64(0xFFFFFF)) * scale
+            if r0 < p_drop:
+                z[y, x] = np.float32(0.0)
+            elif r0 < p_drop_fly:
+                z[y, x] = near[y, x] + r1 * (far[y, x] - near[y, x])
+    return k
+
+
+@nb.njit(cache=True, nogil=True)
+def _valid_or_inf(d):
+    return d if d > 0 else np.float32(np.inf)
+
+
+@nb.njit(cache=True, nogil=True)
+def _column_extremes(a, b, c, cmax, cmin):
+    """Per column the max of three rows and the min of their valid (> 0) values (inf: none);
+    arithmetic only, so it vectorises."""
+    for x in range(b.size):
+        cmax[x] = max(max(a[x], b[x]), c[x])
+        cmin[x] = min(min(_valid_or_inf(a[x]), _valid_or_inf(b[x])), _valid_or_inf(c[x]))
+
+
+@nb.njit(cache=True, nogil=True)
+def _across(cmax, cmin, near, far):
+    """The 3x3 window's extremes of one row from its columns' (`_column_extremes`): the border
+    columns apart, so that the interior loop has no clamps (and vectorises)."""
+    w = cmax.size
+    for x in range(1, w - 1):
+        far[x] = max(max(cmax[x - 1], cmax[x]), cmax[x + 1])
+        near[x] = min(min(cmin[x - 1], cmin[x]), cmin[x + 1])
+    for x in (0, w - 1):
+        xa, xc = max(x - 1, 0), min(x + 1, w - 1)
+        far[x] = max(max(cmax[xa], cmax[x]), cmax[xc])
+        near[x] = min(min(cmin[xa], cmin[x]), cmin[xc])
+
+
+@nb.njit(cache=True, nogil=True)
+def _edge_row(b, near, far, threshold, out):
+    for x in range(b.size):
+        out[x] = (b[x] > 0) & (far[x] - near[x] > threshold)
+
+
+@nb.njit(cache=True, nogil=True)
+def depth_edges(z, threshold, nm, out, near, far):
+    """`sr300.depth_edges` in one pass: far (h, w) float32 the 3x3 window's max, near its min over
+    valid (z > 0) values (inf: none), both cut at the border as cv2's dilate / erode take it;
+    out (h, w) bool the valid pixels with far - near > threshold (float32, as numpy compares the
+    float32 difference), with nm (h, w) bool (or an empty (0, 0) array: none) only where nm is
+    set in the 3x3 window (`edge &= dilate(nm)`). z (h, w) float32 (any row stride).
+    Separable: the rows' extremes per column, then across three columns; a clamped index
+    repeats a pixel, which leaves a max or min unchanged."""
+    h, w = z.shape
+    have_nm = nm.shape[0] > 0
+    cmax = np.empty(w, np.float32)
+    cmin = np.empty(w, np.float32)
+    for y in range(h):
+        ya, yc = max(y - 1, 0), min(y + 1, h - 1)
+        b = z[y]
+        _column_extremes(z[ya], b, z[yc], cmax, cmin)
+        _across(cmax, cmin, near[y], far[y])
+        _edge_row(b, near[y], far[y], threshold, out[y])
+        if have_nm:
+            for x in range(w):
+                if out[y, x]:
+                    out[y, x] = _window_any(nm, ya, y, yc, max(x - 1, 0), x, min(x + 1, w - 1))
+
+
+@nb.njit(cache=True, nogil=True)
+def _window_any(m, ya, y, yc, xa, x, xc):
+    """Whether m (bool) is set at any of rows (ya, y, yc) x columns (xa, x, xc)."""
+    for r in (ya, y, yc):
+        if m[r, xa] or m[r, x] or m[r, xc]:
+            return True
+    return False
 
 
 @nb.njit(cache=True, nogil=True)
@@ -550,3 +642,36 @@ def nearest_depth_taps(img, depth, mx, my, Z, bv, bu, out):
         if best < inf:
             for c in range(img.shape[2]):
                 out[v, u, c] = img[by, bx, c]
+
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+
+
+@nb.njit(cache=True, nogil=True)
+def _splitmix(key, i):
+    """SplitMix64's output i (uint64) from state key (`sensor._random.splitmix64`): all in uint64
+    (numba turns a mix of int64 and uint64 into float64)."""
+    x = key + (np.uint64(i) + np.uint64(1)) * _GOLDEN
+    x = (x ^ (x >> np.uint64(30))) * _MIX1
+    x = (x ^ (x >> np.uint64(27))) * _MIX2
+    return x ^ (x >> np.uint64(31))
+
+
+@nb.njit(cache=True, nogil=True)
+def counter_draws(key, idx, u):
+    """`sensor._random.counter_draws` into idx (n,) uint16 and u (n,) float32."""
+    scale = np.float32(2.0**-24)
+    for i in range(idx.size):
+        h = _splitmix(key, i)
+        idx[i] = np.uint16(h & np.uint64(0xFFFF))
+        u[i] = np.float32(h >> np.uint64(40)) * scale
+
+
+@nb.njit(cache=True, nogil=True)
+def counter_words(key, out):
+    """SplitMix64's outputs 0..n-1 from state key into out (n,) uint64 (`sensor._random.counter_bytes`
+    views them as bytes)."""
+    for i in range(out.size):
+        out[i] = _splitmix(key, i)

@@ -19,10 +19,12 @@ DataLoader worker and in the offline export. Stages, in order:
 
 `chroma_export` writes the raw render the way SynthHands ships it: background RGB (14, 255, 14).
 The per-pixel chains (texture lookup maps, relighting, the foreground-over-background blend, the
-camera's gain table, the render's light, the SR300 model's tail and the rendered background's
-dropout, the colour camera's splat, hole fill, maps and noise) run as compiled loops
+camera's gain table, the render's light, the SR300 model's depth edges, edge jitter and
+artefacts, its tail and the rendered background's dropout, the per-pixel random draws, the
+colour camera's splat, hole fill, maps and noise) run as compiled loops
 (`generator.compositing._kernel`, numba) that give the numpy path's bytes;
-`SYNTHHANDS_COMPOSITOR_KERNEL=numpy` runs the numpy reference instead.
+`SYNTHHANDS_COMPOSITOR_KERNEL=numpy` runs the numpy reference instead. The first composite of a
+process raises glibc's malloc thresholds (`_heap`) so that later ones reuse freed pages.
 Layer conventions (the render job's contract): `generator.dataset.layers`; UV (0, 0) is the bottom-left
 corner of a texture image (Blender's convention).
 """
@@ -37,7 +39,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from generator.compositing import _kernel
+from generator.compositing import _heap, _kernel
 from generator.compositing.bank import AugmentationBank
 from generator.config import to_dict
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig
@@ -305,31 +307,40 @@ def _skin_params(rng, bank, cfg: SkinConfig) -> dict | None:
 def _swap_skin(L, color, lum, p: dict | None, bank, rendered, arm_ratio=None):
     """The hand takes bank skin p["skin"] through its UVs; the arm (its own UVs) keeps its albedo
     scaled by the new over the old skin colour where the hand meets it (the wrist's part), so the
-    two match. Returns that ratio (3,) (pass it back for another view of the same render)."""
+    two match. Returns that ratio (3,) (pass it back for another view of the same render, which
+    then does not measure it again)."""
     if p is None:
         return None
-    skin = bank.skin(p["skin"])
-    hand = _bbox(L["mask_hand"])
-    new_mean = bank.skin_mean(p["skin"])  # the same mean, computed once per skin
-    old_mean = None
+    hand, arm = _bbox(L["mask_hand"]), _bbox(L["mask_forearm"])
+    tex = coverage = None
     if hand is not None:
-        tex, coverage = _lookup(L, hand, skin, tile=False)
+        tex, coverage = _lookup(L, hand, bank.skin(p["skin"]), tile=False)
+    if arm is not None and arm_ratio is None:
+        arm_ratio = _arm_ratio(L, hand, arm, tex, coverage, bank.skin_mean(p["skin"]))
+    if hand is not None:
+        _apply_region(color, lum, L["mask_hand"], hand, tex * coverage, L, rendered)
+    if arm is not None:
+        alb = _scale_channels(L["albedo"][arm], arm_ratio)
+        _apply_region(color, lum, L["mask_forearm"], arm, alb, L, rendered)
+    return arm_ratio
+
+
+def _arm_ratio(L, hand, arm, tex, coverage, skin_mean) -> np.ndarray:
+    """(3,) float32 new over old skin colour for the arm: the means of the looked-up skin `tex`
+    (h, w, 3) and the render's albedo over the hand's box `hand` where it meets the arm (its
+    wrist parts, fully covered; else the hand's covered or all pixels, when 8 or more), else
+    the skin's mean `skin_mean` (3,) over the arm's own albedo in its box `arm`."""
+    new_mean, old_mean = skin_mean, None
+    if hand is not None:
         full = L["mask_hand"][hand] & (coverage[..., 0] >= 1.0)  # unpremultiplied albedo there
         for near_arm in (full & _IS_WRIST[L["part"][hand]], full, L["mask_hand"][hand]):
             if np.count_nonzero(near_arm) >= 8:
                 new_mean = _masked_mean(tex, near_arm)
                 old_mean = _masked_mean(L["albedo"][hand], near_arm)
                 break
-        _apply_region(color, lum, L["mask_hand"], hand, tex * coverage, L, rendered)
-    arm = _bbox(L["mask_forearm"])
-    if arm is not None:
-        alb = L["albedo"][arm]
-        if arm_ratio is None:
-            if old_mean is None:
-                old_mean = _masked_mean(alb, L["mask_forearm"][arm])
-            arm_ratio = (new_mean / np.maximum(old_mean, 1e-4)).astype(np.float32)
-        _apply_region(color, lum, L["mask_forearm"], arm, _scale_channels(alb, arm_ratio), L, rendered)
-    return arm_ratio
+    if old_mean is None:
+        old_mean = _masked_mean(L["albedo"][arm], L["mask_forearm"][arm])
+    return (new_mean / np.maximum(old_mean, 1e-4)).astype(np.float32)
 
 
 def _scale_channels(img: np.ndarray, k: np.ndarray) -> np.ndarray:
@@ -631,6 +642,7 @@ def composite(
     each pixel shows (`generator.dataset.layers.HAND_PARTS`, 0 where the render does not show);
     params (plain data: every draw).
     """
+    _heap.keep_freed_memory()  # once per process: the next composite reuses this one's pages
     clock = _Clock(timings)
     config = config or CompositeConfig()
     L = validate_layers(layers)
@@ -750,11 +762,7 @@ def _rendered_color_view(color_layers, rig: Rig, bg_layer, params: dict, bank, g
         background, zbg = None, np.full(hw, np.inf, np.float32)
     else:
         background, zbg = color_camera_view(bg_layer[1], rig, bg_layer)
-    fg0 = _render_foreground(Lc)
-    d = Lc["depth"]
-    rendered = fg0 & ~(zbg < d)  # a nearer background surface hides the render here too
-    zc = np.where(rendered, d, zbg).astype(np.float32, copy=False)
-    box = _bbox(rendered)
+    rendered, zc, box = _color_view_render(Lc, zbg)
     if box is None:
         return (background if background is not None else np.zeros(hw + (3,), np.uint8)), zc
     Lb = {k: Lc[k][box] for k in _APPEARANCE}
@@ -764,8 +772,34 @@ def _rendered_color_view(color_layers, rig: Rig, bg_layer, params: dict, bank, g
     _retexture_object(Lb, color_b, lum_b, params["object_texture"], bank, rb)
     _swap_skin(Lb, color_b, lum_b, params["skin"], bank, rb, arm_ratio)
     alpha_b = np.where(rb, np.minimum(Lb["alpha"], 1.0), np.float32(0))
-    fg = (color_b, alpha_b, np.where(rb, d[box], np.float32(0)), box)
+    fg = (color_b, alpha_b, np.where(rb, Lc["depth"][box], np.float32(0)), box)
     return _over(fg, background, hw, gains, owned=True), zc
+
+
+def _color_view_render(Lc: dict, zbg: np.ndarray):
+    """Where the colour view shows the render: (rendered (Hc, Wc) bool: the render's foreground
+    unless a nearer background surface hides it; the view's z-depth (Hc, Wc) float32: the
+    render's there, else the background's `zbg` (written into it, inf unknown); the rendered
+    pixels' box or None). Nothing outside the render's foreground box is rendered: the work is
+    confined to it."""
+    rendered = np.zeros(zbg.shape, bool)
+    fg = _render_foreground(Lc)
+    box0 = _render_box(Lc, fg)
+    if box0 is None:
+        return rendered, zbg, None
+    d = Lc["depth"][box0]
+    rb = fg[box0] & ~(zbg[box0] < d)
+    rendered[box0] = rb
+    np.copyto(zbg[box0], d, where=rb)
+    box = _bbox(rb)
+    if box is None:
+        return rendered, zbg, None
+    rows, cols = box
+    return rendered, zbg, (_shift(rows, box0[0].start), _shift(cols, box0[1].start))
+
+
+def _shift(s: slice, by: int) -> slice:
+    return slice(s.start + by, s.stop + by)
 
 
 def _camera_lut(img: np.ndarray, cp: dict) -> np.ndarray:

@@ -162,34 +162,59 @@ def validate_layers(layers: dict) -> Layers:
     if depth.ndim != 2 or depth.shape[0] < 2 or depth.shape[1] < 2:
         raise LayerError(f"layer 'depth': expected (H, W), got shape {depth.shape}")
     hw = depth.shape
-    out = {}
+    out, floats = {}, []
     for name, (tail, kind) in LAYER_SPEC.items():
-        arr = np.asarray(layers[name])
-        if arr.shape != hw + tail:
-            raise LayerError(f"layer {name!r}: shape {arr.shape} does not match {hw + tail} (from 'depth')")
-        if kind == "b":
-            if arr.dtype != bool:
-                if arr.dtype.kind not in "iu":
-                    raise LayerError(f"layer {name!r}: expected a bool mask, got {arr.dtype}")
-                arr = arr != 0
-            out[name] = arr
-            continue
-        if kind == "u":
-            if arr.dtype.kind not in "iu" or (arr.size and (arr.min() < 0 or arr.max() > PART_ARM)):
-                raise LayerError(f"layer {name!r}: expected part ids 0..{PART_ARM}, got {arr.dtype}")
-            out[name] = np.ascontiguousarray(arr, dtype=np.uint8)
-            continue
-        if arr.dtype.kind != "f":
-            raise LayerError(f"layer {name!r}: expected floating point, got {arr.dtype}")
-        arr = np.ascontiguousarray(arr, dtype=np.float32)
-        if not math.isfinite(float(arr.sum())):  # one cheap pass: NaN and inf propagate into the sum
-            bad = int(np.count_nonzero(~np.isfinite(arr)))
-            if bad:  # (a finite but huge layer can overflow the float32 sum: not an error)
-                raise LayerError(f"layer {name!r}: {bad} NaN or infinite value(s)")
-        out[name] = arr
+        try:
+            out[name] = _checked_layer(name, np.asarray(layers[name]), hw + tail, kind)
+        except LayerError:
+            _check_finite({k: out[k] for k in floats})  # layers are checked in order: NaN first
+            raise
+        if kind == "f":
+            floats.append(name)
+    _check_finite({k: out[k] for k in floats})
     if float(out["depth"].min()) < 0:
         raise LayerError("layer 'depth': negative depth (0 means no geometry)")
     return Layers(out)
+
+
+def _checked_layer(name: str, arr: np.ndarray, shape: tuple[int, ...], kind: str) -> np.ndarray:
+    """One layer of `validate_layers` (its shape and dtype checked, LayerError naming it) as the
+    compositor takes it: bool masks, uint8 parts, C-contiguous float32 (not yet checked for NaN)."""
+    if arr.shape != shape:
+        raise LayerError(f"layer {name!r}: shape {arr.shape} does not match {shape} (from 'depth')")
+    if kind == "b":
+        if arr.dtype != bool:
+            if arr.dtype.kind not in "iu":
+                raise LayerError(f"layer {name!r}: expected a bool mask, got {arr.dtype}")
+            arr = arr != 0
+        return arr
+    if kind == "u":
+        if arr.dtype.kind not in "iu" or (arr.size and (arr.min() < 0 or arr.max() > PART_ARM)):
+            raise LayerError(f"layer {name!r}: expected part ids 0..{PART_ARM}, got {arr.dtype}")
+        return np.ascontiguousarray(arr, dtype=np.uint8)
+    if arr.dtype.kind != "f":
+        raise LayerError(f"layer {name!r}: expected floating point, got {arr.dtype}")
+    return np.ascontiguousarray(arr, dtype=np.float32)
+
+
+def _check_finite(floats: dict[str, np.ndarray]) -> None:
+    """LayerError naming the first float32 layer (in order) with NaN or inf values. One read of
+    the layers (30 MB a view at 640x480, from memory): with the compositor's kernels one compiled
+    pass over several layers at once (`generator.dataset._finite.all_finite_many`: interleaved
+    streams read memory about 1.8x faster than one after another), else a sum per layer (NaN
+    and inf propagate into it; a finite but huge layer can overflow it, then it is counted)."""
+    from generator.dataset import _switch
+
+    if _switch.enabled():
+        from generator.dataset._finite import all_finite_many  # late: it imports numba
+
+        if all_finite_many(list(floats.values())):
+            return
+    for name, arr in floats.items():
+        if not math.isfinite(float(arr.sum())):
+            bad = int(np.count_nonzero(~np.isfinite(arr)))
+            if bad:
+                raise LayerError(f"layer {name!r}: {bad} NaN or infinite value(s)")
 
 
 def label_map(layers: dict) -> np.ndarray:

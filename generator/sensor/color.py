@@ -28,6 +28,7 @@ from scipy.special import ndtri
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig, pixel_rays
 from generator.dataset.colorspace import gain_table, linear_to_srgb, srgb_to_linear
 from generator.sensor._arrays import nonzero2d
+from generator.sensor._random import counter_bytes, draw_key
 
 
 @dataclass
@@ -121,7 +122,7 @@ def add_noise(img: np.ndarray, sigma: float, rng: np.random.Generator) -> np.nda
     if sigma <= 0:
         return img
     table = np.rint(_Q8 * sigma).astype(np.int16)
-    draws = np.frombuffer(rng.bytes(img.size), dtype=np.uint8).reshape(img.shape)
+    draws = counter_bytes(draw_key(rng), img.size).reshape(img.shape)  # one byte per value
     if _compiled():  # the two saturating passes in one (the same bytes)
         out = np.empty_like(img)
         _kernel().add_noise(np.ascontiguousarray(img).reshape(-1), draws.reshape(-1), table, out.reshape(-1))
@@ -233,7 +234,10 @@ def color_view_depth(depth_m: np.ndarray, rig: Rig, return_forward: bool = False
 
 
 def _splat_compiled(depth_m, rig: Rig, guarded: Intrinsics, umax: int, vmax: int, stride: int) -> np.ndarray:
-    """`_splat`'s z-buffer (flat float32) as one compiled pass (`_kernel.splat_nearest`)."""
+    """`_splat`'s z-buffer (flat float32) as one compiled pass (`_kernel.splat_nearest`). A
+    strided depth_m (a background's slice of its padded image) is copied first: the kernel's rows
+    of a contiguous array vectorise, a strided array's do not (2.0 against 1.5 ms with the copy at
+    640x480)."""
     ax, bx, ay, by, tz = _map_coefficients(rig.depth, guarded, rig, False)
     zbuf = np.full(guarded.height * stride, np.inf, np.float32)
     _kernel().splat_nearest(np.ascontiguousarray(depth_m), ax[0], bx[0], ay[:, 0], by[:, 0], tz,

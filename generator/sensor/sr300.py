@@ -27,7 +27,14 @@ import numpy as np
 
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, pixel_rays
 from generator.sensor._arrays import nonzero2d
-from generator.sensor._random import _QUANTILES, fast_normal, fast_uniform
+from generator.sensor._random import (
+    _QUANTILES,
+    counter_draws,
+    draw_key,
+    jitter_table,
+    normal_pairs,
+    uniform_pairs,
+)
 
 _K3 = np.ones((3, 3), np.uint8)
 _TOL_PX = 0.25  # projector-column slack: float rounding on smooth surfaces must not self-shadow
@@ -369,41 +376,15 @@ def simulate_depth(
     nm = None if noise_mask is None else noise_mask[rows, cols]
     crop = _crop_intrinsics(intr, rows, cols)
     px = intr.width / NATIVE_WIDTH  # 640-pixel lengths -> this image's pixels
-    edge, near, far = depth_edges(z, config.edge_threshold_m)
-    if nm is not None:
-        edge &= cv2.dilate(nm.view(np.uint8), _K3).view(bool)
-    # edges (and their jitter band) are sparse: index inside their box only, grown so that every
-    # jitter lookup (tails at 4.3 sigma, from the 1-px band) stays inside it
-    ebox = _box(edge, 2 + math.ceil(4.3 * config.lateral_jitter_px * px))
-    if ebox is not None:
-        _jitter_edges(z[ebox], edge[ebox], rng, config.lateral_jitter_px * px)
-        ev, eu = nonzero2d(edge[ebox])
-        ev += ebox[0].start
-        eu += ebox[1].start
-    else:
-        ev = eu = np.zeros(0, np.intp)
-    if ev.size and _compiled():
-        from generator.compositing import _kernel
-
-        r = fast_uniform(rng, (2, ev.size))
-        p_drop = np.float32(config.edge_invalid_prob)
-        p_fly = np.float32(config.edge_invalid_prob + config.edge_flying_prob)
-        _kernel.edge_artefacts(z, near, far, ev, eu, r[0], r[1], p_drop, p_fly)
-    elif ev.size:
-        r = fast_uniform(rng, (2, ev.size))
-        drop = r[0] < config.edge_invalid_prob
-        fly = ~drop & (r[0] < config.edge_invalid_prob + config.edge_flying_prob)
-        ze = np.where(fly, near[ev, eu] + r[1] * (far[ev, eu] - near[ev, eu]), z[ev, eu])
-        ze[drop] = 0.0
-        z[ev, eu] = ze
-
-    if _compiled():
-        return _simulate_tail_compiled(z_all, box, nm, shadow, rng, intr, config, crop, ev.size,
+    compiled = _compiled()
+    edge_px = (_edges_compiled if compiled else _edges)(z, nm, rng, config, px)
+    if compiled:
+        return _simulate_tail_compiled(z_all, box, nm, shadow, rng, intr, config, crop, edge_px,
                                        normals, albedo_lum, dropout_p, grazing)  # fmt: skip
+    idx, u = counter_draws(draw_key(rng), z.size)  # the box's per-pixel draws, row-major
     if config.disparity_sigma_px > 0:
         # d = fb / z; d' = d + sigma_d n; z' = fb / d' = z / (1 + sigma_d n z / fb)
-        fb = native_focal(intr) * abs(config.projector_offset_x_m)
-        s = fast_normal(rng, z.shape, scale=config.disparity_sigma_px / fb)
+        s = np.take(_noise_table(intr, config), idx).reshape(z.shape)
         s *= z
         s += np.float32(1.0)
         if nm is None:
@@ -421,7 +402,7 @@ def simulate_depth(
         lum = None if albedo_lum is None else albedo_lum[rows, cols]
         graze = None if grazing is None else grazing[rows, cols]
         p = dropout_probability(crop, config, nrm, lum, grazing=graze)
-    dropped = np.less(fast_uniform(rng, z.shape), p)
+    dropped = np.less(u.reshape(z.shape), p)
     if nm is not None:
         dropped &= nm
     np.copyto(z, np.float32(0.0), where=dropped)
@@ -430,10 +411,64 @@ def simulate_depth(
     k = quantize_native(z_all, config)
     stats = dict(
         shadow_px=int(np.count_nonzero(shadow)) if shadow is not None else 0,
-        edge_px=int(ev.size),
+        edge_px=edge_px,
         dropout_px=int(np.count_nonzero(dropped)),
     )
     return k, stats
+
+
+def _jitter_box(edge: np.ndarray, config: SR300Config, px: float) -> tuple[slice, slice] | None:
+    """The edges' box, grown so that every jitter lookup (tails at 4.3 sigma, from the 1-px band)
+    stays inside it: edges (and their band) are sparse, so they are indexed inside it only."""
+    return _box(edge, 2 + math.ceil(4.3 * config.lateral_jitter_px * px))
+
+
+def _edges(z: np.ndarray, nm, rng, config: SR300Config, px: float) -> int:
+    """`simulate_depth`'s lateral jitter and edge artefacts (dropped and flying pixels) on the
+    box's depth z (h, w) float32, in place, for edges that touch a rendered pixel of nm (h, w)
+    bool (None: all); returns the number of edge pixels. px: this image's pixels per 640-px.
+    Their draws come from two counter streams (`_random`), one for the jitter band's pixels and
+    one for the edge pixels, in row-major order."""
+    edge, near, far = depth_edges(z, config.edge_threshold_m)
+    if nm is not None:
+        edge &= cv2.dilate(nm.view(np.uint8), _K3).view(bool)
+    ebox = _jitter_box(edge, config, px)
+    if ebox is None:
+        return 0
+    jitter_key, edge_key = draw_key(rng), draw_key(rng)
+    _jitter_edges(z[ebox], edge[ebox], jitter_key, config.lateral_jitter_px * px)
+    ev, eu = nonzero2d(edge[ebox])
+    ev += ebox[0].start
+    eu += ebox[1].start
+    r0, r1 = uniform_pairs(edge_key, ev.size)
+    drop = r0 < config.edge_invalid_prob
+    fly = ~drop & (r0 < config.edge_invalid_prob + config.edge_flying_prob)
+    ze = np.where(fly, near[ev, eu] + r1 * (far[ev, eu] - near[ev, eu]), z[ev, eu])
+    ze[drop] = 0.0
+    z[ev, eu] = ze
+    return int(ev.size)
+
+
+def _edges_compiled(z: np.ndarray, nm, rng, config: SR300Config, px: float) -> int:
+    """`_edges` with compiled kernels (the edge map and the near and far depths in one pass, the
+    jitter and the artefacts each in one pass with their draws): the same values."""
+    from generator.compositing import _kernel
+
+    edge = np.empty(z.shape, bool)
+    near, far = np.empty(z.shape, np.float32), np.empty(z.shape, np.float32)
+    no_mask = np.zeros((0, 0), bool)
+    thr = np.float32(config.edge_threshold_m)
+    _kernel.depth_edges(z, thr, no_mask if nm is None else nm, edge, near, far)
+    ebox = _jitter_box(edge, config, px)
+    if ebox is None:
+        return 0
+    jitter_key, edge_key = draw_key(rng), draw_key(rng)
+    sigma = config.lateral_jitter_px * px
+    if sigma > 0:
+        _kernel.jitter_band(z[ebox], edge[ebox], jitter_key, jitter_table(sigma))
+    p_drop = np.float32(config.edge_invalid_prob)
+    p_fly = np.float32(config.edge_invalid_prob + config.edge_flying_prob)
+    return _kernel.edge_artefacts(z[ebox], edge[ebox], near[ebox], far[ebox], edge_key, p_drop, p_fly)
 
 
 def _compiled() -> bool:
@@ -467,18 +502,18 @@ def _simulate_tail_compiled(z_all, box, nm, shadow, rng, intr, config, crop, edg
     r0, r1, _ = rows.indices(z_all.shape[0])
     c0, c1, _ = cols.indices(z_all.shape[1])
     shape = (r1 - r0, c1 - c0)
-    idx, table = np.zeros(0, np.uint16), np.zeros(1, np.float32)
+    idx, u = counter_draws(draw_key(rng), shape[0] * shape[1])  # as the numpy path draws them
+    u = u.reshape(shape)
+    table = np.zeros(1, np.float32)
     if config.disparity_sigma_px > 0:
-        fb = native_focal(intr) * abs(config.projector_offset_x_m)
-        n = shape[0] * shape[1]
-        idx = np.frombuffer(rng.bytes(2 * n), dtype=np.uint16)  # as `fast_normal` draws them
-        table = _QUANTILES * np.float32(config.disparity_sigma_px / fb)
+        table = _noise_table(intr, config)
+    else:
+        idx = idx[:0]  # no noise
     if dropout_p is not None:  # the chance dropout is added in the kernel (the same float32 steps)
         p, chance = dropout_p[rows, cols], np.float32(config.random_dropout_prob)
     else:
         p = _dropout_p(rows, cols, intr, crop, config, normals, albedo_lum, dropout_p, grazing)
         chance = np.float32(-1.0)
-    u = fast_uniform(rng, shape)
     lo = math.ceil(config.min_depth_m / config.depth_unit_m - 1e-6)
     hi = math.floor(config.max_depth_m / config.depth_unit_m + 1e-6)
     out = np.empty(z_all.shape, np.int32)
@@ -495,6 +530,13 @@ def _simulate_tail_compiled(z_all, box, nm, shadow, rng, intr, config, crop, edg
     return out, stats
 
 
+def _noise_table(intr: Intrinsics, config: SR300Config) -> np.ndarray:
+    """(65536,) float32: the disparity noise's sigma_d / (f b) times the normal quantile of each
+    16-bit draw (`_random._QUANTILES`)."""
+    fb = native_focal(intr) * abs(config.projector_offset_x_m)
+    return _QUANTILES * np.float32(config.disparity_sigma_px / fb)
+
+
 def _crop_intrinsics(intr: Intrinsics, rows: slice, cols: slice) -> Intrinsics:
     """Intrinsics of a crop (principal point moved, size = the crop)."""
     r0, r1, _ = rows.indices(intr.height)
@@ -502,9 +544,10 @@ def _crop_intrinsics(intr: Intrinsics, rows: slice, cols: slice) -> Intrinsics:
     return Intrinsics(intr.fx, intr.fy, intr.cx - c0, intr.cy - r0, c1 - c0, r1 - r0)
 
 
-def _jitter_edges(z: np.ndarray, edge: np.ndarray, rng: np.random.Generator, sigma_px: float) -> np.ndarray:
+def _jitter_edges(z: np.ndarray, edge: np.ndarray, key: np.uint64, sigma_px: float) -> np.ndarray:
     """Nearest-neighbour lookup shifted by N(0, sigma) px, in a 1-px band around depth edges, in
-    place (z is returned).
+    place (z is returned); the shifts of the band's pixels (row-major) from the counter stream
+    `key` (`_random.normal_pairs`).
 
     On smooth surfaces a sub-pixel lookup shift changes depth by far less than the axial noise, so
     only the band where it matters (ragged silhouettes) is resampled; the rest is left untouched.
@@ -513,15 +556,8 @@ def _jitter_edges(z: np.ndarray, edge: np.ndarray, rng: np.random.Generator, sig
         return z
     band = cv2.dilate(edge.view(np.uint8), _K3).view(bool)
     bv, bu = nonzero2d(band)
-    if bv.size == 0:
-        return z
-    d = fast_normal(rng, (2, bv.size), scale=sigma_px)
-    if _compiled():
-        from generator.compositing import _kernel
-
-        _kernel.jitter_lookup(z, bv, bu, d[0], d[1])
-        return z
-    sv = np.clip(np.rint(bv + d[0]).astype(np.intp), 0, z.shape[0] - 1)
-    su = np.clip(np.rint(bu + d[1]).astype(np.intp), 0, z.shape[1] - 1)
+    dv, du = normal_pairs(key, bv.size, sigma_px)
+    sv = np.clip(np.rint(bv + dv).astype(np.intp), 0, z.shape[0] - 1)
+    su = np.clip(np.rint(bu + du).astype(np.intp), 0, z.shape[1] - 1)
     z[bv, bu] = z[sv, su]  # the gather completes before the scatter: every lookup reads the input
     return z

@@ -331,3 +331,22 @@ def test_bank_cache_is_shared_by_path_and_bounded_in_bytes(tmp_path):
         small.texture(i)
     assert small.cache_bytes() <= small.cache_mb * 2**20  # least recently used out
     assert pickle.loads(pickle.dumps(small)).texture(2) is small.texture(2)  # same process: shared
+
+
+@pytest.mark.parametrize("hide", ["some", "all", "none"])
+def test_colour_view_render_is_confined_to_the_render_box(layers, hide):
+    """`_color_view_render` (the render's z-test against the background in the colour view,
+    worked inside the render's foreground box) gives what the whole-frame test gives: the render
+    where no nearer background surface hides it, its depth there, the background's elsewhere."""
+    from generator.compositing.compositor import _bbox, _color_view_render, _render_foreground
+
+    L = validate_layers(dict(layers))
+    d = L["depth"]
+    zbg = np.full(d.shape, np.inf, np.float32)
+    if hide != "none":
+        zbg[:, : d.shape[1] // 2 if hide == "some" else None] = np.float32(0.05)  # nearer than all
+    ref_rendered = _render_foreground(L) & ~(zbg < d)
+    ref_zc = np.where(ref_rendered, d, zbg)
+    rendered, zc, box = _color_view_render(L, zbg.copy())
+    assert np.array_equal(rendered, ref_rendered) and np.array_equal(zc, ref_zc)
+    assert box == _bbox(ref_rendered) and (box is None) == (hide == "all")

@@ -5,6 +5,7 @@ chroma export) and, where the benchmark's real Blender render is cached, on that
 
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 
@@ -153,6 +154,8 @@ def test_colour_registration_kernels(monkeypatch, seed):
     rig = Rig.sr300(W, H)
     depth = scene_depth(seed)
     assert_arrays_equal(*both(monkeypatch, color_view_depth, depth, rig))
+    strided = np.pad(depth, 3)[3:-3, 3:-3]  # a background's slice of its padded image
+    assert_arrays_equal(*both(monkeypatch, color_view_depth, strided, rig))
     color = np.random.default_rng(seed).integers(0, 256, (H, W, 3), dtype=np.uint8)
     bg = (color, depth)
     ref, got = both(monkeypatch, color_camera_view, depth, rig, bg)  # holes, edges, the splat
@@ -226,3 +229,155 @@ def test_small_kernels(monkeypatch):
     img = rng.random((H, W, 3), dtype=np.float32)[5:100, 3:200]
     m = rng.random(img.shape[:2]) < 0.4
     assert_arrays_equal(*both(monkeypatch, C._masked_channels, img, m, int(np.count_nonzero(m))))
+
+
+@pytest.mark.parametrize("masked", [False, True])
+def test_depth_edge_kernel(masked):
+    """The edge map and the near / far maps against `sr300.depth_edges` (cv2's 3x3 dilate and
+    erode), on a strided box of a scene with holes, a near patch and edges on the image border."""
+    from generator.sensor.sr300 import depth_edges
+
+    full = scene_depth(7)
+    full[:, -3:] = np.float32(0.3)  # edges along the right border and the corners
+    full[0, 5:9] = 0
+    z = full[3:, 2:]  # a strided view, as simulate_depth passes the rendered pixels' box
+    nm = np.zeros((0, 0), bool)
+    edge_ref, near_ref, far_ref = depth_edges(z, 0.02)
+    if masked:
+        nm = np.random.default_rng(2).random(z.shape) < 0.05
+        edge_ref &= cv2.dilate(nm.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+    edge, near, far = np.empty(z.shape, bool), np.empty(z.shape, np.float32), np.empty(z.shape, np.float32)
+    _kernel.depth_edges(z, np.float32(0.02), nm, edge, near, far)
+    assert edge_ref.any() and edge_ref[-1].any() and edge_ref[:, -4].any()
+    assert_arrays_equal((edge, near, far), (edge_ref, near_ref, far_ref))
+
+
+def test_finiteness_kernel():
+    """`_finite.all_finite` (validate_layers' check with the kernels) says what np.isfinite says: inf,
+    -inf and NaN at every position of even and odd sizes and of a view 4 bytes into an array;
+    the largest finite float32, subnormals and -0 are finite."""
+    from generator.dataset._finite import all_finite
+
+    base = np.random.default_rng(4).random(23, dtype=np.float32)
+    base[3], base[4], base[5] = np.finfo(np.float32).max, np.float32(1e-45), np.float32(-0.0)
+    for arr in (base, base[:22], base[1:], base[1:22]):
+        assert all_finite(arr)
+        for bad in (np.inf, -np.inf, np.nan):
+            for i in range(arr.size):
+                keep = arr[i]
+                arr[i] = bad  # (arr is base or a view of it: restored below)
+                assert not all_finite(arr), (bad, i, arr.size)
+                arr[i] = keep
+
+
+def _splitmix64_python(state: int, n: int) -> list[int]:
+    """SplitMix64 as its reference C code (Vigna) writes it, in Python integers."""
+    out, m = [], 2**64
+    for _ in range(n):
+        state = (state + 0x9E3779B97F4A7C15) % m
+        z = ((state ^ (state >> 30)) * 0xBF58476D1CE4E5B9) % m
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) % m
+        out.append(z ^ (z >> 31))
+    return out
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, 9, 4099])
+def test_counter_draws(monkeypatch, n):
+    """The sensor's and the colour noise's per-pixel draws: SplitMix64 of the key (the reference
+    code's numbers), the same on both paths, a uint16 quantile index and a 24-bit uniform per
+    output, its bytes least significant first."""
+    from generator.sensor import _random as R
+
+    key = R.draw_key(np.random.default_rng(11))
+    ref = np.array(_splitmix64_python(int(key), n), np.uint64)
+    assert np.array_equal(R.splitmix64(key, n), ref)
+    for fn in (R.counter_draws, R.counter_bytes):
+        assert_arrays_equal(*both(monkeypatch, fn, key, n))
+    idx, u = R.counter_draws(key, n)
+    assert np.array_equal(idx, (ref & np.uint64(0xFFFF)).astype(np.uint16))
+    assert np.array_equal(u, (ref >> np.uint64(40)).astype(np.float32) / np.float32(2**24))
+    expected = [(int(v) >> (8 * j)) & 0xFF for v in ref for j in range(8)][:n]
+    assert R.counter_bytes(key, n).tolist() == expected
+
+
+def test_counter_draws_are_uniform():
+    from generator.sensor import _random as R
+
+    idx, u = R.counter_draws(R.draw_key(np.random.default_rng(3)), 200_000)
+    assert 0.0 <= u.min() and u.max() < 1.0 and abs(u.mean() - 0.5) < 0.003 and abs(u.var() - 1 / 12) < 0.001
+    counts = np.bincount(R.counter_bytes(R.draw_key(np.random.default_rng(4)), 256_000), minlength=256)
+    chi2 = float((((counts - 1000.0) ** 2) / 1000.0).sum())
+    assert chi2 < 350  # 255 degrees of freedom: p ~ 1e-4 above 350
+    assert abs(float(idx.astype(np.float64).mean()) - 32767.5) < 200
+
+
+@pytest.mark.parametrize("sigma", [0.4, 1.3, 3.0])
+def test_edge_jitter_and_artefact_kernels(sigma):
+    """The jitter band's shifted lookup and the dropped / flying edge pixels, each with its
+    counter-stream draws, against the numpy path (`sr300._jitter_edges`, `_edges`' artefacts) on
+    a strided box, with shifts large enough to move most band pixels (the composites' 0.125 px
+    at 160x120 rarely move one)."""
+    from generator.sensor import _random as R
+    from generator.sensor.sr300 import _jitter_edges, depth_edges
+
+    full = scene_depth(8)
+    z = full[2:-1, 3:].copy()
+    edge, near, far = depth_edges(z, 0.02)
+    key = R.draw_key(np.random.default_rng(int(sigma * 10)))
+    ref, got = z.copy(), full[2:-1, 3:]  # the kernels get a strided view
+    _jitter_edges(ref, edge, key, sigma)
+    n_band = _kernel.jitter_band(got, edge, key, R.jitter_table(sigma))
+    assert n_band == np.count_nonzero(cv2.dilate(edge.view(np.uint8), np.ones((3, 3), np.uint8)))
+    assert_arrays_equal(ref, got)
+    assert np.count_nonzero(ref != z) > n_band // 10  # the shifts did move pixels
+    ev, eu = np.nonzero(edge)
+    r0, r1 = R.uniform_pairs(key, ev.size)
+    drop, fly = r0 < np.float32(0.4), (r0 >= np.float32(0.4)) & (r0 < np.float32(0.7))
+    ref[ev[drop], eu[drop]] = 0
+    fv, fu = ev[fly], eu[fly]
+    ref[fv, fu] = near[fv, fu] + r1[fly] * (far[fv, fu] - near[fv, fu])
+    assert _kernel.edge_artefacts(got, edge, near, far, key, np.float32(0.4), np.float32(0.7)) == ev.size
+    assert_arrays_equal(ref, got)
+
+
+def test_finiteness_of_many_layers():
+    """`_finite.all_finite_many` (four layers of one length read together, the rest alone) finds
+    a NaN or inf in any of them: every array of groups of 1 to 7, odd lengths and offset views."""
+    from generator.dataset._finite import all_finite_many
+
+    rng = np.random.default_rng(5)
+    for n in range(1, 8):
+        arrays = [rng.random((6, 5, 3), dtype=np.float32) for _ in range(n)]
+        arrays += [rng.random(9, dtype=np.float32), rng.random(13, dtype=np.float32)[1:]]
+        assert all_finite_many(arrays)
+        for a in arrays:
+            for bad in (np.inf, np.nan):
+                keep = a.flat[-1]
+                a.flat[-1] = bad
+                assert not all_finite_many(arrays)
+                a.flat[-1] = keep
+
+
+@pytest.mark.parametrize("kernel", ["numba", "numpy"])
+def test_validation_reports_the_first_bad_layer(monkeypatch, kernel):
+    """Both paths name the first layer in `LAYER_SPEC` order that breaks the contract, a NaN
+    before a later layer's wrong shape, as a check one layer after another does."""
+    from generator.dataset.layers import LayerError
+
+    monkeypatch.setenv(_kernel.ENV, kernel)
+    layers = dict(validate_layers(hand_object_layers(W, H)))
+    layers["glossy_light"] = layers["glossy_light"].copy()
+    layers["glossy_light"][3, 4, 1] = np.inf
+    layers["normal"] = layers["normal"].copy()
+    layers["normal"][5, 6, 0] = np.nan
+    with pytest.raises(LayerError, match="'glossy_light': 1 NaN"):
+        validate_layers(layers)
+    layers["alpha"] = layers["alpha"][:, :-1]
+    with pytest.raises(LayerError, match="'glossy_light': 1 NaN"):
+        validate_layers(layers)
+    layers["glossy_light"] = np.zeros_like(layers["glossy_light"])
+    with pytest.raises(LayerError, match="'normal': 1 NaN"):
+        validate_layers(layers)
+    layers["normal"] = np.zeros_like(layers["normal"])
+    with pytest.raises(LayerError, match="'alpha': shape"):
+        validate_layers(layers)
