@@ -29,9 +29,10 @@ inflates it least), the CPU-time rate, stage shares (today's figure).
 Prints `FIGURE name value unit` lines for make bench.
 
 `--against REV` measures this tree (kernels and numpy path) and git revision REV (exported to a
-temporary folder) in ONE run: three worker processes take turns on the same samples, so that
-machine load hits all alike; it prints the rates and the ratios. With `--production` it does so
-on the production figure, else on today's; `--production` alone prints only the production figure.
+temporary folder; its numpy path and its kernels) in ONE run: four worker processes take turns on
+the same samples, so that machine load hits all alike; it prints the rates and the ratios. With
+`--production` it does so on the production figure, else on today's; `--production` alone prints
+only the production figure.
 """
 
 from __future__ import annotations
@@ -285,6 +286,7 @@ def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
     with tempfile.TemporaryDirectory() as tmp:
         export(rev, Path(tmp), ("generator", "handmodel"))
         trees = {"numba": (str(root), "numba"), "numpy": (str(root), "numpy"), rev: (tmp, "numpy")}
+        trees[f"{rev}_numba"] = (tmp, "numba")  # REV's own kernels (a REV before them: its one path)
         procs = {
             name: subprocess.Popen(
                 [sys.executable, __file__, "--worker", tree, mode],
@@ -313,12 +315,15 @@ def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
                 )
                 ratio = best[rev][1] / best["numba"][1]
                 ratio_np = best[rev][1] / best["numpy"][1]
+                ratio_k = best[f"{rev}_numba"][1] / best["numba"][1]
                 print(f"{w}x{h} {mode}, best of {rounds} interleaved rounds of {n}: {text}; speed-up over "
-                      f"{rev} {ratio:.2f}x with the kernels, {ratio_np:.2f}x on the numpy path "
-                      f"(CPU time); target {TARGETS[(w, h)]:.0f}/s")  # fmt: skip
+                      f"{rev}'s numpy path {ratio:.2f}x with the kernels, {ratio_np:.2f}x on the numpy path; "
+                      f"over {rev}'s kernels {ratio_k:.2f}x (CPU time); "
+                      f"target {TARGETS[(w, h)]:.0f}/s")  # fmt: skip
                 tag = "" if mode == "synthetic" else "production_"
                 print(f"FIGURE composite_{tag}{w}x{h}_speedup_vs_{rev} {ratio:.2f} x")
                 print(f"FIGURE composite_{tag}{w}x{h}_numpy_speedup_vs_{rev} {ratio_np:.2f} x")
+                print(f"FIGURE composite_{tag}{w}x{h}_kernel_speedup_vs_{rev}_kernels {ratio_k:.2f} x")
                 for name, b in best.items():
                     print(f"FIGURE composite_{tag}{w}x{h}_cpu_per_s_{name} {1 / b[1]:.1f} composites/s")
         finally:
