@@ -142,14 +142,15 @@ def side_by_side(one: list[dict], two: list[dict]) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="4 scenes x 2 frames at 160x120, 2 pairs")
-    parser.add_argument("--full", action="store_true", help="8 scenes x 2 frames at 320x240, 3 pairs")
+    parser.add_argument("--full", action="store_true", help="16 scenes x 1 frame at 320x240, 3 pairs")
     parser.add_argument("--repeats", type=int, default=0, help="timed builds per worker count")
     parser.add_argument("--executors", action="store_true",
                         help="instead: the --quick build with --executor local, ray and slurm")  # fmt: skip
     args = parser.parse_args()
-    # --full: more shards than workers by 4x, as a real build has (thousands), so that the last
-    # shard's tail weighs less; --quick: the same shape, smaller
-    scenes, frames, res = (4, 2, [160, 120]) if not args.full else (8, 2, [320, 240])
+    # --full: more shards than workers by 8x, as a real build has (thousands), so that the last
+    # shard's tail weighs less (one 1-frame scene per shard: as many renders as 8 scenes x 2
+    # frames, twice the shards); --quick: 4 shards, the same shape, smaller
+    scenes, frames, res = (4, 2, [160, 120]) if not args.full else (16, 1, [320, 240])
     repeats = args.repeats or (3 if args.full else 2)
     cfg = config(scenes, frames, res)
     samples = scenes * frames * 5 * cfg["composites_per_render"]
