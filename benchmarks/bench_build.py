@@ -19,6 +19,10 @@ of the loss is the machine's (shared memory and caches, other load) and how much
 (the last shard's tail, its serial start and end). Prints `FIGURE name
 value unit` lines for `make bench`.
 
+`--machine`: instead, an arithmetic-only and a memory-streaming probe, alone and two side by side
+(`--repeats` interleaved rounds, 3 by default): whether the two cores share arithmetic units or
+only memory and cache.
+
 `--executors`: instead, the `--quick` build with 2 workers through `--executor local`, `ray` (a
 local Ray instance) and `slurm` (submitit's local executor), interleaved, `--repeats` of each:
 what each executor's task handling costs beside the local pool (the cost model's Ray and Slurm
@@ -139,6 +143,44 @@ def side_by_side(one: list[dict], two: list[dict]) -> float:
     return sum(t["total_s"] for t in two) / sum(t["total_s"] for t in one)
 
 
+_PROBE = """
+import sys, time
+import numpy as np
+def alu():  # integer arithmetic on a few registers: no memory traffic
+    x = 0
+    for _ in range(25_000_000):
+        x = (x * 1103515245 + 12345) & 0xFFFFFFFF
+a = np.ones(2**23)  # 64 MB, twice the L3 cache
+def mem():  # streams it from memory
+    for _ in range(200):
+        a.sum()
+start = time.process_time()
+{"alu": alu, "mem": mem}[sys.argv[1]]()
+print(time.process_time() - start)
+"""
+
+
+def machine(rounds: int) -> None:
+    """CPU-s of an arithmetic-only and a memory-streaming probe, alone and two side by side,
+    interleaved: whether the two cores share arithmetic units (hardware threads) or only memory
+    and the last-level cache, which is what bounds the builds' scaling here."""
+
+    def probe(kind: str, copies: int) -> list[float]:
+        procs = [subprocess.Popen([sys.executable, "-c", _PROBE, kind], stdout=subprocess.PIPE, text=True)
+                 for _ in range(copies)]  # fmt: skip
+        return [float(p.communicate()[0]) for p in procs]
+
+    for kind in ("alu", "mem"):
+        alone, paired = [], []
+        for _ in range(rounds):
+            alone += probe(kind, 1)
+            paired += probe(kind, 2)
+        ratio = statistics.median(paired) / statistics.median(alone)
+        print(f"{kind} probe: alone {', '.join(f'{t:.2f}' for t in alone)} CPU-s, side by side "
+              f"{', '.join(f'{t:.2f}' for t in paired)} CPU-s: {ratio:.2f}x")  # fmt: skip
+        print(f"FIGURE machine_{kind}_side_by_side {ratio:.3f} x")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="4 scenes x 2 frames at 160x120, 2 pairs")
@@ -146,7 +188,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=0, help="timed builds per worker count")
     parser.add_argument("--executors", action="store_true",
                         help="instead: the --quick build with --executor local, ray and slurm")  # fmt: skip
+    parser.add_argument("--machine", action="store_true",
+                        help="instead: arithmetic and memory probes, alone and side by side")  # fmt: skip
     args = parser.parse_args()
+    if args.machine:
+        return machine(args.repeats or 3)
     # --full: more shards than workers by 8x, as a real build has (thousands), so that the last
     # shard's tail weighs less (one 1-frame scene per shard: as many renders as 8 scenes x 2
     # frames, twice the shards); --quick: 4 shards, the same shape, smaller
