@@ -8,7 +8,7 @@ scene with an object, `--frames` frames each, with the SR300 colour camera rende
 (`render.color_camera: true`, the default) and without it (colour view warped). `synthhands build
 --workers 1` runs as a child process; its CPU-s are those of the whole process tree (the build, its
 pool worker and every Blender job, reaped), over the samples it wrote. The assets are built first
-and one small untimed build warms the page cache.
+and one small untimed build per tree warms the page cache and the tree's compiled-kernel cache.
 
 A scene's fixed cost (Blender's start, the scene build, motion synthesis and grasp planning) is
 shared by its frames x cameras; production scenes have 40 frames (200 renders), these few. So the
@@ -134,7 +134,8 @@ def main() -> int:
         cheap = config(1, True)
         cheap["render"].update(resolution=[160, 120], preset="draft")  # caches warm, little CPU
         warm.write_text(yaml.safe_dump(cheap))
-        build(ROOT, warm, tmp / "warm")
+        for i, tree in enumerate(trees.values()):  # each tree's own caches (numba's sit beside its code)
+            build(tree, warm, tmp / f"warm{i}")
         results = {}
         for color_camera in colours:
             for label, tree in trees.items():  # interleaved: this tree, REV, per colour setting
