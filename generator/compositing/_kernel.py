@@ -114,6 +114,13 @@ def _black_out(shadow, out):
             out[i] = 0
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _drops(u, p, keep, chance):
+    """Whether a simulated pixel drops out: uniform draw u against its dropout probability p,
+    raised to `chance` + (1 - chance) p where a flat chance is given (chance < 0: none)."""
+    return u < (p * keep + chance if chance >= 0 else p)
+
+
 @nb.njit(cache=True, nogil=True)
 def _noisy_row(z, idx, table, p, chance, u, shadow, inv_unit, lo, hi, out):
     """One row of `sensor_tail` where every pixel is simulated (1-D views; shadow empty: none);
@@ -125,7 +132,7 @@ def _noisy_row(z, idx, table, p, chance, u, shadow, inv_unit, lo, hi, out):
         s = table[idx[i]] * z[i]
         s = s + one
         v = z[i] / s
-        if u[i] < (p[i] * keep + chance if chance >= 0 else p[i]):
+        if _drops(u[i], p[i], keep, chance):
             v = np.float32(0.0)
             dropped += 1
         out[i] = _quantize(v, inv_unit, lo, hi)
@@ -148,7 +155,7 @@ def _masked_row(z, nm, idx, table, p, chance, u, shadow, inv_unit, lo, hi, out):
                 s = table[idx[i]] * v
                 s = s + one
                 v = v / s
-            if u[i] < (p[i] * keep + chance if chance >= 0 else p[i]):
+            if _drops(u[i], p[i], keep, chance):
                 v = np.float32(0.0)
                 dropped += 1
         out[i] = _quantize(v, inv_unit, lo, hi)
