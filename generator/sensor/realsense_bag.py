@@ -215,13 +215,21 @@ class _RealSenseRecording(BagRecording):
         pipe, cfg = rs.pipeline(), rs.config()
         try:
             cfg.enable_device_from_file(str(self.path), repeat_playback=False)
+            # The device the pipeline will start, set up before any frame is read: not real time
+            # (the pipeline's queue then waits for us, no drops) and paused, because a playback
+            # that runs while the pipeline starts its sensors one by one loses the first frameset
+            # now and then (seen in about 1 start in 20 on a loaded machine: frame 0 missing).
+            before = cfg.resolve(rs.pipeline_wrapper(pipe)).get_device().as_playback()
+            before.set_real_time(False)
+            before.pause()
+            del before
             profile = pipe.start(cfg)
         except RuntimeError as err:
             raise BagError(
                 f"{self.path}: not a readable RealSense recording (damaged or cut short?): {err}"
             ) from None
         playback = profile.get_device().as_playback()
-        playback.set_real_time(False)  # as fast as we read, no drops
+        playback.resume()
         return pipe, playback
 
     def _next(self, pipe, playback, n: int):
