@@ -24,6 +24,8 @@ import sys
 import numpy as np
 from scipy.special import ndtri
 
+from generator.dataset import _switch
+
 _QUANTILES = ndtri((np.arange(65536, dtype=np.float64) + 0.5) / 65536).astype(np.float32)
 _QUANTILES.flags.writeable = False
 
@@ -57,10 +59,10 @@ def counter_draws(key: np.uint64, n: int) -> tuple[np.ndarray, np.ndarray]:
     """(noise quantile index (n,) uint16, uniform (n,) float32 in [0, 1)) of the stream `key`:
     draw i takes output i's low 16 bits and its top 24 bits (as `Generator.random` makes a float32
     of 24 bits). A compiled pass with the compositor's kernels, else numpy: the same values."""
-    from generator.compositing import _kernel  # late: it imports numba
-
     idx, u = np.empty(n, np.uint16), np.empty(n, np.float32)
-    if _kernel.enabled():
+    if _switch.enabled():
+        from generator.compositing import _kernel  # late: it imports numba
+
         _kernel.counter_draws(np.uint64(key), idx, u)
         return idx, u
     h = splitmix64(key, n)
@@ -96,10 +98,10 @@ def counter_bytes(key: np.uint64, n: int) -> np.ndarray:
     """(n,) uint8 of the stream `key`: output i's 8 bytes, least significant first, are bytes
     8i..8i+7 (compiled with the compositor's kernels on a little-endian machine, else numpy: the
     same values)."""
-    from generator.compositing import _kernel
-
     words = -(-n // 8)
-    if _kernel.enabled() and sys.byteorder == "little":  # the native uint64 view is then '<u8'
+    if _switch.enabled() and sys.byteorder == "little":  # the native uint64 view is then '<u8'
+        from generator.compositing import _kernel
+
         out = np.empty(words, np.uint64)
         _kernel.counter_words(np.uint64(key), out)
     else:

@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 from scipy.special import ndtri
 
+from generator.dataset import _switch
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig, pixel_rays
 from generator.dataset.colorspace import gain_table, linear_to_srgb, srgb_to_linear
 from generator.sensor._arrays import nonzero2d
@@ -141,8 +142,8 @@ def _kernel():
 
 
 def _compiled() -> bool:
-    """Whether the compositor's compiled kernels run (`generator.compositing._kernel.enabled`)."""
-    return _kernel().enabled()
+    """Whether the compiled kernels run (`generator.dataset._switch`: the numpy path never loads numba)."""
+    return _switch.enabled()
 
 
 def _project(intr: Intrinsics, X, Y, Z) -> tuple[np.ndarray, np.ndarray]:

@@ -218,7 +218,7 @@ class _RealSenseRecording(BagRecording):
             # The device the pipeline will start, set up before any frame is read: not real time
             # (the pipeline's queue then waits for us, no drops) and paused, because a playback
             # that runs while the pipeline starts its sensors one by one loses the first frameset
-            # now and then (seen in about 1 start in 20 on a loaded machine: frame 0 missing).
+            # now and then (frame 0 missing in 4 of 200 reads with 3 busy loops beside; 0 of 200 so).
             before = cfg.resolve(rs.pipeline_wrapper(pipe)).get_device().as_playback()
             before.set_real_time(False)
             before.pause()

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from generator.dataset import _switch
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, pixel_rays
 from generator.sensor._arrays import nonzero2d
 from generator.sensor._random import (
@@ -472,10 +473,8 @@ def _edges_compiled(z: np.ndarray, nm, rng, config: SR300Config, px: float) -> i
 
 
 def _compiled() -> bool:
-    """Whether the compositor's compiled kernels run (`generator.compositing._kernel.enabled`)."""
-    from generator.compositing import _kernel
-
-    return _kernel.enabled()
+    """Whether the compiled kernels run (`generator.dataset._switch`: the numpy path never loads numba)."""
+    return _switch.enabled()
 
 
 def _dropout_p(rows, cols, intr, crop, config, normals, albedo_lum, dropout_p, grazing) -> np.ndarray:
