@@ -27,7 +27,9 @@ Figures:
   (`render.color_camera`) per (frame, camera) beside the depth camera's render, and the
   compositor's colour-view stage when it composites the rendered view and when it warps the
   depth view instead (`color_view_render_ms`, `color_view_warp_ms`), with the CPU-s per sample of
-  each way (render + composite).
+  each way (render + composite); and the same frames with the depth camera's view rendered as a
+  geometry view (`render.depth_view: geometry`, one sample, undenoised; the build's default with
+  the colour camera), its CPU-s against the shaded view's.
 """
 
 from __future__ import annotations
@@ -258,8 +260,13 @@ def bench_color_view(folder: Path, resolutions, frames: int, cameras, composites
                     if k >= 2:
                         warp.append(t_w["color_view"])
                         rendered.append(t_r["color_view"])
+        geo = scene(folder, frames, (w, h), "standard", cameras, color_camera=True, depth_view="geometry")
+        geo.output = str(folder / f"geometry_{w}")
+        geo_output = run_render_job(save_spec(geo, folder / f"spec_geometry_{w}.json"))
+        rows = re.findall(r"^TIMING frame \S+ (\S+) ([\d.]+) ([\d.]+)$", geo_output, re.M)
+        geometry_cpu = [float(c) for name, _, c in rows if not name.endswith("_color")][1:]
         tag = f"{w}x{h}"
-        d, c = mean(depth_cpu), mean(color_cpu)
+        d, c, g = mean(depth_cpu), mean(color_cpu), mean(geometry_cpu)
         tw, tr = 1000 * float(np.median(warp)), 1000 * float(np.median(rendered))
         print(
             f"colour view {tag} (standard): depth camera render {d:.2f} CPU-s, colour camera render "
@@ -273,6 +280,15 @@ def bench_color_view(folder: Path, resolutions, frames: int, cameras, composites
         figure(f"color_view_warp_{tag}_ms", tw, "ms")
         figure(f"color_view_render_{tag}_ms", tr, "ms")
         figure(f"color_view_rendered_over_warp_{tag}", (d + c + tr / 1000) / (d + tw / 1000), "x")
+        print(
+            f"depth view {tag} as a geometry view (`render.depth_view: geometry`): {g:.2f} CPU-s per "
+            f"(frame, camera), {g / d:.3f}x the shaded one; per sample with the colour camera rendered "
+            f"{g + c + tr / 1000:.2f} CPU-s ({(g + c + tr / 1000) / (d + c + tr / 1000):.2f}x the shaded "
+            f"depth view's, {(g + c + tr / 1000) / (d + tw / 1000):.2f}x the warped view's)",
+            flush=True,
+        )
+        figure(f"depth_camera_geometry_render_{tag}_cpu_s", g, "cpu-s")
+        figure(f"depth_view_geometry_over_shaded_{tag}", g / d, "x")
 
 
 def main(argv=None) -> int:

@@ -59,8 +59,9 @@ def enable_passes(view_layer):
         aov.type = "COLOR"
 
 
-def _denoise(nt, image, albedo, normal, settings: dict):
+def _denoise(nt, image, albedo, normal, settings: dict, nodes: list):
     dn = nt.nodes.new("CompositorNodeDenoise")
+    nodes.append(dn)
     nt.links.new(image, dn.inputs["Image"])
     if albedo is not None:
         nt.links.new(albedo, dn.inputs["Albedo"])
@@ -71,7 +72,7 @@ def _denoise(nt, image, albedo, normal, settings: dict):
     return dn.outputs["Image"]
 
 
-def _light_sum(nt, rl, kind: str, denoise: dict | None):
+def _light_sum(nt, rl, kind: str, denoise: dict | None, nodes: list):
     add = nt.nodes.new("ShaderNodeMix")
     add.data_type = "RGBA"
     add.blend_type = "ADD"
@@ -83,7 +84,7 @@ def _light_sum(nt, rl, kind: str, denoise: dict | None):
     if not denoise:
         return summed
     # light carries no albedo: the normal is the only guide
-    return _denoise(nt, summed, None, rl.outputs["Denoising Normal"], denoise)
+    return _denoise(nt, summed, None, rl.outputs["Denoising Normal"], denoise, nodes)
 
 
 def _file_output(nt, directory: str, name: str, fmt: str, depth: str):
@@ -115,9 +116,10 @@ class Outputs:
         scene.compositing_node_group = nt
         rl = nt.nodes.new("CompositorNodeRLayers")
         rl.scene = scene
+        self.denoisers: list = []
         built = {
-            "<diffuse light>": _light_sum(nt, rl, "Diffuse", denoise),
-            "<glossy light>": _light_sum(nt, rl, "Glossy", denoise),
+            "<diffuse light>": _light_sum(nt, rl, "Diffuse", denoise, self.denoisers),
+            "<glossy light>": _light_sum(nt, rl, "Glossy", denoise, self.denoisers),
             "<combined>": rl.outputs["Image"],
         }
         if denoise:
@@ -127,6 +129,7 @@ class Outputs:
                 rl.outputs["Denoising Albedo"],
                 rl.outputs["Denoising Normal"],
                 denoise,
+                self.denoisers,
             )
         # one multilayer EXR: at half depth Blender still writes FLOAT and VECTOR sockets (depth,
         # normals, UV, index, alpha) as float32 and only the colour layers as half
@@ -155,6 +158,12 @@ class Outputs:
             self.png_node = _file_output(nt, "//", "x", "PNG", "8")
             self.png_node.file_output_items.new("RGBA", "raw")
             nt.links.new(pick.outputs[2], self.png_node.inputs["raw"])
+
+    def set_denoising(self, on: bool) -> None:
+        """Denoise the next render (when the graph has denoisers) or pass its layers through as
+        rendered: a muted Denoise node hands its Image input on."""
+        for node in self.denoisers:
+            node.mute = not on
 
     def point_to(self, directory: str, stem: str):
         """Next render writes `{directory}/{stem}.exr` and `{directory}/{stem}_raw.png`."""

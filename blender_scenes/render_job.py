@@ -11,6 +11,9 @@ Per (frame, camera) it writes, in the spec's output folder,
     {out}/{camera}/{frame:06d}_raw.png    the render over SynthHands green (14, 255, 14)
     {out}/{camera}/{frame:06d}_color.exr  with `render.color_camera`: the SR300 colour camera
 
+(with `render.depth_view: geometry` the depth camera's view is rendered at one sample, without
+bounces or denoising, and the colour camera's at the preset's settings: `BuiltScene.set_view`)
+
 first into `{out}/{camera}/.partial/`, renamed into place only when both files are complete. A
 failure prints `render_job: SPEC: reason` on stderr, removes the partial files and exits 1.
 Timing lines (`TIMING build wall_s cpu_s`, `TIMING frame t camera wall_s cpu_s`, at the end
@@ -137,16 +140,19 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
     for t, frame in enumerate(numbers):
         built.pose_frame(t)
         for ci, name in enumerate(names):
-            views = [(name, built.cameras[name], frame_stem(frame))]
+            geometry = spec.render.depth_view == "geometry"
+            views = [(name, built.cameras[name], frame_stem(frame), geometry)]
             if name in built.color_cameras:
-                views.append((f"{name} color", built.color_cameras[name][0], f"{frame_stem(frame)}_color"))
-            for label, camera, stem in views:
+                color = built.color_cameras[name][0]
+                views.append((f"{name} color", color, f"{frame_stem(frame)}_color", False))
+            for label, camera, stem, geometry_view in views:
                 t1, c1 = time.perf_counter(), time.process_time()
                 partial = out / name / ".partial"
                 partial.mkdir(parents=True, exist_ok=True)
                 built.scene.camera = camera
                 built.scene.frame_current = frame
                 built.scene.cycles.seed = render_seed(spec.seed, frame, ci)
+                built.set_view(geometry_view)
                 built.outputs.point_to(str(partial), stem)
                 window = built.content_window(camera) if spec.render.crop else None
                 set_window(built.scene, window)

@@ -20,7 +20,14 @@ from blender_scenes.hand_rig import HandRig, build_arm, set_arm_vertices
 from generator.dataset.calibration import Intrinsics, Rig
 from generator.dataset.layers import PART_ARM, PASS_INDEX
 from generator.scene import arm
-from generator.scene.spec import PRESETS, SceneSpec, arm_geometry, hand_frames, object_world_poses
+from generator.scene.spec import (
+    GEOMETRY_VIEW,
+    PRESETS,
+    SceneSpec,
+    arm_geometry,
+    hand_frames,
+    object_world_poses,
+)
 
 GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")
 CROP_MARGIN_PX = 16
@@ -235,6 +242,15 @@ class BuiltScene:
         self.outputs = Outputs(
             scene, denoise=r.denoise_settings(), exr_half=r.exr_half, raw_preview=r.raw_preview
         )
+
+    def set_view(self, geometry: bool) -> None:
+        """Render the next view as a geometry view (`RenderSpec.depth_view`: one sample, no
+        bounces, no denoising) or with the preset's settings. Persistent data survive either."""
+        c, r = self.scene.cycles, self.spec.render
+        preset = PRESETS[r.preset]
+        c.samples = GEOMETRY_VIEW["samples"] if geometry else r.resolved_samples()
+        c.max_bounces = GEOMETRY_VIEW["max_bounces"] if geometry else preset["max_bounces"]
+        self.outputs.set_denoising(not geometry)
 
     def _arm_vertices(self, t: int) -> np.ndarray:
         return arm.arm_vertices(self.hand_frames[t], self.elbows[t], self.shoulder, self.arm_shape)

@@ -232,8 +232,12 @@ def _apply_region(color, lum, mask, region, albedo, L, rendered):
     change alone would leave the light render's absolute residual as colour speckle (measured by
     tests/blender/test_skin_swap.py). It is exact where nothing changes and keeps the render's
     anti-aliased edges (the albedo and UV passes are averaged over the pixel's samples, empty ones
-    included: premultiplied by the coverage). Near-black pixels take the additive change."""
+    included: premultiplied by the coverage). Near-black pixels take the additive change.
+    color None: only `lum` changes (a view whose colour is made from another render)."""
     m = mask[region] & rendered[region]
+    if color is None:
+        np.copyto(lum[region], luminance(albedo), where=m)
+        return
     if _kernel.enabled():  # the same chain in one compiled pass (generator.compositing._kernel)
         _kernel.relight(
             color[region], lum[region], m, L["diffuse_light"][region], L["glossy_color"][region],
@@ -624,18 +628,21 @@ def composite(
 
     layers: `generator.dataset.layers` (the render camera is the depth camera); seed: this sample's
     seed; rig: cameras (default: the published SR300 rig at the layers' size); color_layers: the
-    same render from the rig's colour camera (`render.color_camera`), which then makes the colour
-    view; timings: a dict that collects seconds per stage (for the benchmark); appearance_seed:
-    draw what a video keeps from frame to frame (object texture, skin, background and its offset,
-    the colour camera's exposure, white balance, blur and misregistration) from this seed instead
-    of `seed`, which then draws only the sensor's and the colour camera's noise: the frames of one
-    sequence share it (`BuildConfig.sequence_augmentation`).
+    same render from the rig's colour camera (`render.color_camera`), which then makes every colour
+    of the sample (the colour view, its registration into the depth view, the exposure metering):
+    of `layers` only the geometry, the albedo and the coverage are read, so they may come from a
+    geometry view (`RenderSpec.depth_view`); timings: a dict that collects seconds per stage (for
+    the benchmark); appearance_seed: draw what a video keeps from frame to frame (object texture,
+    skin, background and its offset, the colour camera's exposure, white balance, blur and
+    misregistration) from this seed instead of `seed`, which then draws only the sensor's and the
+    colour camera's noise: the frames of one sequence share it (`BuildConfig.sequence_augmentation`).
     Returns dict: color (Hc, Wc, 3) uint8 colour camera view (composited from `color_layers`, else
     warped from the depth view, `generator.sensor.color.color_camera_view`; None with
     `color.color_view: false`);
     color_on_depth (H, W, 3) uint8 colormap (black where the sensor has no depth);
     color_depth_view (H, W, 3) uint8 the augmented colour in the depth camera's own pixels before
-    the colour camera's geometry and noise (an ideal, artefact-free registration);
+    the colour camera's geometry and noise (an ideal, artefact-free registration); None with
+    `color_layers`;
     depth (H, W) uint16 mm (0 invalid); depth_m (H, W) float32 m (native 1/8 mm steps);
     depth_true (H, W) float32 m: the composite's z-depth before the sensor model;
     mask (H, W) uint8 (0 background, 1 hand, 2 forearm, 3 object); part (H, W) uint8 the hand part
@@ -652,6 +659,7 @@ def composite(
         raise LayerError(
             f"layers are {w}x{h} but the rig's depth camera is {rig.depth.width}x{rig.depth.height}"
         )
+    Lc = None if color_layers is None else _color_render_layers(color_layers, rig)
     r = composite_streams(seed)
     look = r if appearance_seed is None else composite_streams(appearance_seed)
     params: dict = {"seed": int(seed)}
@@ -674,7 +682,9 @@ def composite(
     else:
         Lb = {k: L[k][box] for k in _APPEARANCE}
         rb = rendered[box]
-        color_b = Lb["combined"].copy()
+        # with the colour camera's render the depth view's colour is never shown: only the new
+        # albedo's luminance (the sensor's IR reflectance) is made here
+        color_b = None if Lc is not None else Lb["combined"].copy()
         lum_b = luminance(Lb["albedo"])
         params["object_texture"] = _object_params(look[CompositeStage.OBJECT], bank, config.object_texture)
         params["skin"] = _skin_params(look[CompositeStage.SKIN], bank, config.skin)
@@ -682,8 +692,9 @@ def composite(
         arm_ratio = _swap_skin(Lb, color_b, lum_b, params["skin"], bank, rb)
         lum[box] = lum_b
         np.copyto(part[box], L["part"][box], where=rb)
-        alpha_b = np.where(rb, np.minimum(Lb["alpha"], 1.0), np.float32(0))
-        fg = (color_b, alpha_b, np.where(rb, depth_true[box], np.float32(0)), box)
+        if color_b is not None:
+            alpha_b = np.where(rb, np.minimum(Lb["alpha"], 1.0), np.float32(0))
+            fg = (color_b, alpha_b, np.where(rb, depth_true[box], np.float32(0)), box)
     clock.lap("retexture")
 
     if bg is not None and bg.ideal:  # a rendered background: the sensor sees it like the render
@@ -702,13 +713,16 @@ def composite(
 
     cp = sample_color_params(look[CompositeStage.COLOR], config.color, w)
     params["color"] = cp
-    background = None if bg is None else _camera_lut(bg.color, cp)
-    gains = foreground_gains(L, config.color, cp).astype(np.float32)  # auto white balance, exposure
-    view = _over(fg, background, (h, w), gains, owned=True)
-    if fg is not None:  # the colour camera's warped view takes the foreground with the gains
-        fg = (fg[0] * gains, *fg[1:]) if color_layers is None and config.color.color_view else fg
+    # auto white balance and exposure: metered on the render the colour camera's image comes from
+    gains = foreground_gains(L if Lc is None else Lc, config.color, cp).astype(np.float32)
+    view = None
+    if Lc is None:
+        background = None if bg is None else _camera_lut(bg.color, cp)
+        view = _over(fg, background, (h, w), gains, owned=True)
+        if fg is not None and config.color.color_view:  # the warped colour view: with the gains
+            fg = (fg[0] * gains, *fg[1:])
     clock.lap("color_exposure")
-    if not config.color.color_view:
+    if Lc is None and not config.color.color_view:
         color = None
         color_on_depth = register_in_depth_view(
             defocus(view, cp), depth_m, depth_true, rig, noise_sigma=cp["noise_sigma"],
@@ -720,11 +734,11 @@ def composite(
         # the colour camera sees the background from 24.7 mm away: its depth edges without the
         # depth view's anti-aliased mix of near and far (bank.edge_clean_color)
         bg_layer = None if bg is None else (_camera_lut(bg.edge_clean_color, cp), bg.depth, bg.edges)
-        if color_layers is None:
+        if Lc is None:
             color, zc = color_camera_view(depth_true, rig, bg_layer, fg)
         else:
             ratio = arm_ratio if box is not None else None
-            color, zc = _rendered_color_view(color_layers, rig, bg_layer, params, bank, gains, ratio)
+            color, zc = _rendered_color_view(Lc, rig, bg_layer, params, bank, gains, ratio)
         color = defocus(color, cp)
         clock.lap("color_view")
         color = add_noise(color, cp["noise_sigma"], r[CompositeStage.COLOR])
@@ -733,10 +747,12 @@ def composite(
             color, zc, depth_m, rig, shift_px=tuple(cp["misregistration_px"]),
             occlusion_test=config.color.occlusion_test, occlusion_tol_m=config.color.occlusion_tol_m,
         )  # fmt: skip
+        if not config.color.color_view:  # registered into the depth view, not returned itself
+            color = None
     out = dict(
         color=color,
         color_on_depth=color_on_depth,
-        color_depth_view=defocus(view, cp),
+        color_depth_view=None if view is None else defocus(view, cp),
         depth=depth_mm,
         depth_m=depth_m,
         depth_true=depth_true,
@@ -748,15 +764,21 @@ def composite(
     return out
 
 
-def _rendered_color_view(color_layers, rig: Rig, bg_layer, params: dict, bank, gains, arm_ratio):
-    """The colour view from the colour camera's own render: the background warped into the colour
-    camera on its own (`color_camera_view`), the render z-tested against it there, and the same
-    augmentation as the depth view (texture, skin, the arm's colour, the camera's gains).
-    Returns (colour (Hc, Wc, 3) uint8, z-depth of the colour view (Hc, Wc) f32, inf unknown)."""
+def _color_render_layers(color_layers: dict, rig: Rig):
+    """The colour camera's render layers, validated, at the rig's colour camera size."""
     Lc = validate_layers(color_layers)
     if Lc["depth"].shape != (rig.color.height, rig.color.width):
         raise LayerError(f"color layers are {Lc['depth'].shape[::-1]}, the colour camera "
                          f"{rig.color.width}x{rig.color.height}")  # fmt: skip
+    return Lc
+
+
+def _rendered_color_view(Lc, rig: Rig, bg_layer, params: dict, bank, gains, arm_ratio):
+    """The colour view from the colour camera's own render `Lc` (validated layers): the background
+    warped into the colour camera on its own (`color_camera_view`), the render z-tested against it
+    there, and the same augmentation as the depth view (texture, skin, the arm's colour, the
+    camera's gains). Returns (colour (Hc, Wc, 3) uint8, z-depth of the colour view (Hc, Wc) f32,
+    inf unknown)."""
     hw = Lc["depth"].shape
     if bg_layer is None:
         background, zbg = None, np.full(hw, np.inf, np.float32)

@@ -57,6 +57,10 @@ IMAGE_SPECS: dict[str, tuple[np.dtype, int]] = {
 
 REQUIRED_IMAGES = ("color", "color_on_depth", "depth", "mask")
 
+RAW_LAYERS, RAW_COLOR_LAYERS = "layers.npz", "color_layers.npz"
+"""A raw sample's entries: the depth camera's render layers, and the colour camera's of the same
+frame where it was rendered (`render.color_camera`)."""
+
 
 class SampleError(ValueError):
     """A sample cannot be encoded or decoded; the message names the key and the entry."""
@@ -245,21 +249,25 @@ def decode_npz(data: bytes, where: str = "?") -> dict[str, np.ndarray]:
         raise SampleError(f"{where}: cannot read npz: {err}") from err
 
 
-def encode_raw_sample(key: str, layers: dict[str, np.ndarray], annotation: Annotation) -> dict:
-    """Raw render layers of one sample -> {"__key__", "layers.npz", "json"}.
+def encode_raw_sample(
+    key: str, layers: dict[str, np.ndarray], annotation: Annotation, color_layers: dict | None = None
+) -> dict:
+    """Raw render layers of one sample -> {"__key__", "layers.npz", "json"} (+ "color_layers.npz").
 
-    layers: the render layers of `generator.dataset.layers` (validated here).
+    layers: the render layers of `generator.dataset.layers` (validated here); color_layers: the
+    same frame rendered from the colour camera (`render.color_camera`), or None.
     """
     check_key(key)
-    try:
-        layers = validate_layers(layers)
-    except LayerError as err:
-        raise SampleError(f"{key}.layers.npz: {err}") from None
-    return {
-        "__key__": key,
-        "json": _annotation_json(annotation, key),
-        "layers.npz": encode_npz(_as_stored(layers), f"{key}.layers.npz"),
-    }
+    out = {"__key__": key, "json": _annotation_json(annotation, key)}
+    for entry, value in ((RAW_LAYERS, layers), (RAW_COLOR_LAYERS, color_layers)):
+        if value is None:
+            continue
+        try:
+            value = validate_layers(value)
+        except LayerError as err:
+            raise SampleError(f"{key}.{entry}: {err}") from None
+        out[entry] = encode_npz(_as_stored(value), f"{key}.{entry}")
+    return out
 
 
 def _as_stored(layers: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -280,16 +288,25 @@ def _as_stored(layers: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 def decode_raw_sample(sample: dict) -> tuple[dict[str, np.ndarray], dict]:
     """Inverse of encode_raw_sample: (layers by name, annotation); float16 layers come back as the
-    layer contract's float32, exactly."""
+    layer contract's float32, exactly. The colour camera's layers: `decode_raw_color_layers`."""
     key = sample.get("__key__", "?")
-    for entry in ("layers.npz", "json"):
+    for entry in (RAW_LAYERS, "json"):
         if entry not in sample:
             raise SampleError(f"{key}: raw sample has no {entry} entry")
-    layers = decode_npz(sample["layers.npz"], f"{key}.layers.npz")
-    layers = {k: v.astype(np.float32) if v.dtype == np.float16 else v for k, v in layers.items()}
-    return layers, decode_annotation(sample["json"], key)
+    return _decode_layers(sample, RAW_LAYERS), decode_annotation(sample["json"], key)
+
+
+def decode_raw_color_layers(sample: dict) -> dict[str, np.ndarray] | None:
+    """The colour camera's layers of a raw sample (as `decode_raw_sample` gives the depth
+    camera's), or None when the render had no colour camera."""
+    return _decode_layers(sample, RAW_COLOR_LAYERS) if RAW_COLOR_LAYERS in sample else None
+
+
+def _decode_layers(sample: dict, entry: str) -> dict[str, np.ndarray]:
+    layers = decode_npz(sample[entry], f"{sample.get('__key__', '?')}.{entry}")
+    return {k: v.astype(np.float32) if v.dtype == np.float16 else v for k, v in layers.items()}
 
 
 def decode_any(sample: dict, images=None) -> tuple[dict[str, np.ndarray], dict]:
     """A composited or a raw sample -> (images or layers, annotation dict); images as decode_sample."""
-    return decode_raw_sample(sample) if "layers.npz" in sample else decode_sample(sample, images)
+    return decode_raw_sample(sample) if RAW_LAYERS in sample else decode_sample(sample, images)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from generator.compositing.compositor import CompositeConfig
 from generator.config import ConfigError
 from generator.scene.cameras import CAMERA_NAMES
+from generator.scene.spec import DEPTH_VIEWS
 
 MOTION_SOURCES = ("procedural", "captured", "mix")
 
@@ -93,12 +94,24 @@ class RenderSettings:
     """Render the SR300 colour camera too (twice the render time) and composite `color.png` from
     it; false warps the colour view from the depth view, which misses what only the colour
     camera sees (an arm within 25 cm at the image's edge): docs/compositor.md."""
+    depth_view: str = field(default="auto", metadata=dict(choices=("auto", *DEPTH_VIEWS)))
+    """How the depth camera's view is rendered (`generator.scene.spec.RenderSpec.depth_view`):
+    "geometry" (one sample, no denoising: about 8 % of a shaded render) needs `color_camera`,
+    whose render then makes every colour; "auto" is "geometry" with the colour camera, else
+    "shaded"."""
 
     def __post_init__(self):
         if len(self.resolution) != 2 or not all(16 <= v <= 4096 for v in self.resolution):
             raise ConfigError(
                 f"render.resolution: expected [width, height] in 16..4096, got {self.resolution}"
             )
+        if self.depth_view == "geometry" and not self.color_camera:
+            raise ConfigError("render.depth_view: 'geometry' needs render.color_camera: true")
+
+    def resolved_depth_view(self) -> str:
+        if self.depth_view == "auto":
+            return "geometry" if self.color_camera else "shaded"
+        return self.depth_view
 
 
 @dataclass

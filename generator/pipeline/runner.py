@@ -220,6 +220,7 @@ def make_scene_spec(ctx: BuildContext, config: BuildConfig, plan: planning.Scene
             device=r.device,
             threads=r.threads or ctx.render_threads,
             color_camera=r.color_camera,
+            depth_view=r.resolved_depth_view(),
             raw_preview=False,  # a build composites from the EXRs; the previews would be deleted unread
         ),
     )
@@ -287,7 +288,7 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
                 sex=plan.sex, object_params=plan.object_params, grasp_type=motion.grasp_type,
                 grasp_phase=str(motion.grasp[motion_frame]), motion_frame=motion_frame,
             )  # fmt: skip
-            raw = encode_raw_sample(base.key, layers, base) if config.raw_layers else None
+            raw = encode_raw_sample(base.key, layers, base, color_layers) if config.raw_layers else None
             render_hand = layers["mask_hand"] & (layers["depth"] > 0)
             for k in range(config.composites_per_render):
                 seed = seeds.sample_seed(plan.seed, frame, ci, k)

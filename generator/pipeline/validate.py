@@ -188,6 +188,14 @@ def layer_problems(layers: dict[str, np.ndarray], ann: dict) -> list[str]:
     return []
 
 
+def color_layer_problems(layers: dict[str, np.ndarray]) -> list[str]:
+    try:
+        validate_layers(layers)
+    except LayerError as err:
+        return [f"color_layers.npz: {err}"]
+    return []
+
+
 DEPTH_NOISE_M = 0.008
 """Sensor noise and quantisation allowed on top of the hand's thickness (m)."""
 
@@ -255,7 +263,12 @@ def sample_problems(raw: dict, tol_px: float = 1.0) -> list[str]:
         problems.append(f"annotation key {ann.get('key')!r} differs from the sample key")
     problems += annotation_problems(ann, tol_px, raw=is_raw)
     if is_raw:
-        return problems + layer_problems(data, ann)
+        problems += layer_problems(data, ann)
+        try:
+            color_layers = codec.decode_raw_color_layers(raw)
+        except codec.SampleError as err:
+            return problems + [str(err)]
+        return problems + ([] if color_layers is None else color_layer_problems(color_layers))
     image = image_problems(data, ann)
     return problems + image + ([] if image else pixel_label_problems(data, ann))
 

@@ -46,6 +46,14 @@ combined image's albedo/normal guides "Accurate" costs more than 4 samples of pa
 gave no better image than "Fast" (`benchmarks/bench_denoise.py`, docs/render.md), so draft and
 standard prefilter "Fast". `RenderSpec.samples` > 0 overrides the samples."""
 
+DEPTH_VIEWS = ("shaded", "geometry")
+"""`RenderSpec.depth_view`'s choices."""
+
+GEOMETRY_VIEW = {"samples": 1, "max_bounces": 0}
+"""Cycles' settings of a "geometry" depth view (`RenderSpec.depth_view`): the first sample writes
+the depth, object and material index passes (Cycles writes them from sample 0 only, so a shaded
+render with the same seed has the same ones), and no bounce is needed for albedo, normals or UV."""
+
 
 def _as_array(values, key: str) -> np.ndarray:
     try:
@@ -227,11 +235,23 @@ class RenderSpec:
     `_color_raw.png`), from which the compositor makes `color.png`. Builds do (the build config's
     `render.color_camera`, default true); without it the colour view is warped from the depth
     view (docs/compositor.md compares both)."""
+    depth_view: str = field(default="shaded", metadata=dict(choices=DEPTH_VIEWS))
+    """How the depth camera's own view is rendered. "shaded": the preset's samples, bounces and
+    denoising, a full image. "geometry": one sample, no light bounces, no denoising: its depth,
+    masks, parts, normals, UV, albedo and coverage are what the sensor model and the labels read,
+    and its colour layers are not an image (noisy, undenoised). Needs `color_camera`, whose render
+    then makes every colour the compositor shows (about 8 % of a shaded render's CPU;
+    docs/render.md)."""
 
     def __post_init__(self):
         if len(self.resolution) != 2 or not all(8 <= v <= 8192 for v in self.resolution):
             raise ConfigError(
                 f"render.resolution: expected [width, height] in 8..8192, got {self.resolution}"
+            )
+        if self.depth_view == "geometry" and not self.color_camera:
+            raise ConfigError(
+                "render.depth_view: 'geometry' needs render.color_camera (without the colour "
+                "camera's render the colour view is warped from the depth view's shaded image)"
             )
 
     def resolved_samples(self) -> int:

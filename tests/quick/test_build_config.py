@@ -45,6 +45,19 @@ def test_bad_keys_and_values_name_file_and_key(tmp_path):
         load_config(CONFIGS / "demo.yaml", BuildConfig, {"cameras": ["ceiling"]})
 
 
+def test_depth_view_follows_the_colour_camera_unless_set():
+    cfg = load_config(CONFIGS / "synthhands.yaml", BuildConfig)
+    assert cfg.render.resolved_depth_view() == "geometry"  # the colour camera makes the colour
+    warped = load_config(CONFIGS / "synthhands.yaml", BuildConfig, {"render": {"color_camera": False}})
+    assert warped.render.resolved_depth_view() == "shaded"  # the warp needs the depth view's image
+    shaded = load_config(CONFIGS / "synthhands.yaml", BuildConfig, {"render": {"depth_view": "shaded"}})
+    assert shaded.render.resolved_depth_view() == "shaded"
+    with pytest.raises(ConfigError, match="render.depth_view.*color_camera"):
+        load_config(
+            CONFIGS / "demo.yaml", BuildConfig, {"render": {"depth_view": "geometry", "color_camera": False}}
+        )
+
+
 def test_group_of_and_shard_scenes_follow_the_groups():
     cfg = load_config(CONFIGS / "small.yaml", BuildConfig)
     assert [cfg.group_of(i).with_object for i in (0, 5, 6, 11, 12)] == [False, False, True, True, False]

@@ -350,3 +350,54 @@ def test_colour_view_render_is_confined_to_the_render_box(layers, hide):
     rendered, zc, box = _color_view_render(L, zbg.copy())
     assert np.array_equal(rendered, ref_rendered) and np.array_equal(zc, ref_zc)
     assert box == _bbox(ref_rendered) and (box is None) == (hide == "all")
+
+
+LIGHT_LAYERS = ("combined", "diffuse_light", "glossy_color", "glossy_light", "emission")
+"""What a geometry view (`RenderSpec.depth_view`) renders but does not make an image of."""
+
+
+@pytest.fixture(scope="module")
+def color_render():
+    from generator.dataset.calibration import Rig
+
+    rig = Rig.sr300(W, H)
+    return rig, hand_object_layers(W, H, object_albedo=pattern, intr=rig.color)
+
+
+def test_with_the_colour_render_the_depth_views_colour_is_never_read(layers, bank, color_render):
+    """Every colour (and the exposure metering) comes from the colour camera's render: the depth
+    view's light layers replaced by noise change nothing, so that view may be a geometry view."""
+    rig, color_layers = color_render
+    rng = np.random.default_rng(0)
+    covered = layers["alpha"][..., None] > 0
+    noisy = dict(layers, **{k: (rng.random(layers[k].shape, np.float32) * 3 * covered).astype(np.float32)
+                            for k in LIGHT_LAYERS})  # fmt: skip
+    for seed in (3, 4):
+        a = composite(layers, seed=seed, bank=bank, rig=rig, color_layers=color_layers)
+        b = composite(noisy, seed=seed, bank=bank, rig=rig, color_layers=color_layers)
+        assert a["color_depth_view"] is None and b["color_depth_view"] is None
+        for k in ("color", "color_on_depth", "depth", "mask", "part"):
+            assert np.array_equal(a[k], b[k]), k
+        assert a["params"] == b["params"]
+    without = composite(layers, seed=3, bank=bank, rig=rig, config=clean_config())
+    noisy_without = composite(noisy, seed=3, bank=bank, rig=rig, config=clean_config())
+    assert not np.array_equal(without["color"], noisy_without["color"])  # the warped view reads them
+
+
+def test_exposure_is_metered_on_the_colour_render(layers, bank, color_render):
+    rig, color_layers = color_render
+    cfg = clean_config(color={"auto_exposure": [0.6, 0.6]})  # within the 1/8..8 clip either way
+    brighter = dict(color_layers, diffuse_light=color_layers["diffuse_light"] * np.float32(2))
+    a = composite(layers, seed=5, bank=bank, rig=rig, config=cfg, color_layers=color_layers)
+    b = composite(layers, seed=5, bank=bank, rig=rig, config=cfg, color_layers=brighter)
+    ga, gb = (np.array(o["params"]["color"]["foreground_gains"]) for o in (a, b))
+    assert np.allclose(gb, ga / 2, rtol=1e-6)  # twice the light on the colour camera's render: half the gain
+
+
+def test_registered_colour_without_a_colour_view_comes_from_the_colour_render(layers, bank, color_render):
+    rig, color_layers = color_render
+    only_depth = CompositeConfig()
+    only_depth.color.color_view = False
+    a = composite(layers, seed=6, bank=bank, rig=rig, color_layers=color_layers)
+    b = composite(layers, seed=6, bank=bank, rig=rig, color_layers=color_layers, config=only_depth)
+    assert b["color"] is None and np.array_equal(a["color_on_depth"], b["color_on_depth"])

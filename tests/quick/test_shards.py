@@ -98,6 +98,26 @@ def test_raw_sample_round_trip_and_deterministic_npz():
         codec.encode_raw_sample(ann.key, dict(layers, mask_hand=layers["mask_hand"].astype(np.float32)), ann)
     with pytest.raises(codec.SampleError, match="missing layer"):
         codec.encode_raw_sample(ann.key, {"albedo": layers["albedo"]}, ann)
+    assert codec.decode_raw_color_layers(a) is None
+
+
+def test_raw_sample_keeps_the_colour_cameras_render():
+    """A render with the colour camera keeps its layers in `color_layers.npz`, exactly, beside the
+    depth camera's; a bad or cut entry is refused naming it."""
+    ann, images = _sample()
+    layers = raw_layers(images)
+    color = {k: (v[::-1].copy() if v.ndim >= 2 else v) for k, v in layers.items()}  # another view
+    s = codec.encode_raw_sample(ann.key, layers, ann, color)
+    back, _ = codec.decode_raw_sample(s)
+    got = codec.decode_raw_color_layers(s)
+    for k in layers:
+        assert np.array_equal(back[k], layers[k].astype(back[k].dtype)), k
+        assert np.array_equal(got[k], color[k].astype(got[k].dtype)) and got[k].dtype == back[k].dtype, k
+    with pytest.raises(codec.SampleError, match="color_layers.npz.*mask_hand"):
+        codec.encode_raw_sample(ann.key, layers, ann, dict(color, mask_hand=color["alpha"]))
+    cut = dict(s, **{"color_layers.npz": s["color_layers.npz"][:200]})
+    with pytest.raises(codec.SampleError, match="color_layers.npz"):
+        codec.decode_raw_color_layers(cut)
 
 
 def test_shard_write_read_round_trip_through_webdataset(tmp_path):

@@ -312,8 +312,8 @@ def test_raw_layers_are_composited_on_the_fly_with_new_draws_each_epoch(tmp_path
         cfg.data.train,
         "halnet",
         cfg,
-        composite=lambda L, seed: (
-            calls.append(seed)
+        composite=lambda L, seed, color_layers=None: (
+            calls.append((seed, color_layers["depth"].shape))
             or {
                 "depth": (L["depth"] * 1000).astype(np.uint16),
                 "color_on_depth": np.zeros(L["depth"].shape + (3,), np.uint8),
@@ -321,7 +321,7 @@ def test_raw_layers_are_composited_on_the_fly_with_new_draws_each_epoch(tmp_path
         ),
     )
     hooked[1]
-    assert len(calls) == 1
+    assert len(calls) == 1 and calls[0][1] == (120, 160)  # the colour camera's render comes along
 
 
 def test_every_shipped_config_loads():

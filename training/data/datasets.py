@@ -26,8 +26,8 @@ def default_compositor(data_cfg) -> Composite:
     module = importlib.import_module("generator.compositing.compositor")
     bank = module.AugmentationBank.from_folders(data_cfg.textures, data_cfg.skins, data_cfg.backgrounds)
 
-    def hook(layers: dict, seed: int) -> dict:
-        return module.composite(layers, seed=seed, bank=bank)
+    def hook(layers: dict, seed: int, color_layers: dict | None = None) -> dict:
+        return module.composite(layers, seed=seed, bank=bank, color_layers=color_layers)
 
     return hook
 

@@ -25,13 +25,14 @@ import numpy as np
 
 from generator.dataset.annotation import Annotation
 from generator.dataset.calibration import SR300_DEPTH, Intrinsics, project
-from generator.dataset.codec import SampleError, decode_any
+from generator.dataset.codec import RAW_LAYERS, SampleError, decode_any, decode_raw_color_layers
 from generator.dataset.readers.synthhands import SynthHandsError, SynthHandsReader
 from generator.dataset.shards import IndexedShards, ShardError
 
-Composite = Callable[[dict, int], dict]
-"""Hook for raw-layer shards: (layers dict, seed) -> dict with 'color_on_depth' (H, W, 3) uint8 and
-'depth' (H, W) uint16 mm (the generator compositor's output keys)."""
+Composite = Callable[..., dict]
+"""Hook for raw-layer shards: (layers dict, seed[, color_layers dict]) -> dict with
+'color_on_depth' (H, W, 3) uint8 and 'depth' (H, W) uint16 mm (the generator compositor's output
+keys). The third argument is passed only for samples that hold the colour camera's render."""
 
 
 class DataError(ValueError):
@@ -60,10 +61,14 @@ class ShardSet:
             ann = Annotation.from_dict(meta)
         except (ShardError, SampleError) as err:
             raise DataError(f"{where}: {err}") from None
-        if "layers.npz" in raw:
+        if RAW_LAYERS in raw:
             if composite is None:
                 raise DataError(f"{where}: raw-layer sample (layers.npz) but no compositor is available")
-            out = composite(data, seed)
+            try:
+                color_layers = decode_raw_color_layers(raw)
+            except SampleError as err:
+                raise DataError(f"{where}: {err}") from None
+            out = composite(data, seed) if color_layers is None else composite(data, seed, color_layers)
             depth, color = out["depth"], out["color_on_depth"]
         else:
             depth, color = data["depth"], data["color_on_depth"]

@@ -163,7 +163,7 @@ def make_sample(
     index: int, seed: int, width: int = 640, height: int = 480, side: str = "left", raw: bool = False
 ) -> dict:
     """One webdataset sample dict (key, color.png, color_on_depth.png, depth.png, mask.png, json);
-    raw=True: the raw-layer sample instead (key, layers.npz, json)."""
+    raw=True: the raw-layer sample instead (key, layers.npz, color_layers.npz, json)."""
     ss = np.random.SeedSequence([seed, index])
     rng = np.random.default_rng(ss)
     theta, joints = sample_pose(rng, side)
@@ -207,8 +207,9 @@ def make_sample(
         scene=scene,
         frame=frame,
     )
-    if raw:
-        return encode_raw_sample(key, raw_layers(joints, rig.depth, skin), ann)
+    if raw:  # with the colour camera's render, as a build with `render.color_camera` keeps it
+        color_layers = raw_layers(in_color, rig.color, skin)
+        return encode_raw_sample(key, raw_layers(joints, rig.depth, skin), ann, color_layers)
     images = {"color": color, "color_on_depth": color_on_depth, "depth": depth, "mask": mask}
     return encode_sample(key, images, ann)
 

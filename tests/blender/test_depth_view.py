@@ -1,0 +1,83 @@
+"""The geometry depth view (`RenderSpec.depth_view: geometry`): one sample, no bounces, no
+denoising for the depth camera's own render, the colour camera's render as before.
+
+The demo scene from two cameras, rendered once with a shaded and once with a geometry depth view,
+same seeds. Cycles writes the depth and index passes from the first sample only, so the geometry
+view's depth, masks and parts are the shaded view's to the bit; the colour camera's render does not
+change; the geometry view is undenoised (its layers recombine exactly) and one sample covers a
+pixel or not (its coverage is 0 or 1). A composite reads the same labels off either.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from generator.compositing.compositor import composite
+from generator.config import ConfigError
+from generator.dataset.calibration import Rig
+from generator.render.demo import demo_spec
+from generator.render.exr import read_layers, recombine
+from generator.render.launcher import run_render_job
+from generator.scene.spec import save_spec
+
+ENV = {"OMP_NUM_THREADS": "1"}
+CAMERAS = ("head_centre", "chest")
+GEOMETRY = ("depth", "mask_hand", "mask_forearm", "mask_object", "part")
+
+
+def render(tmp: Path, depth_view: str) -> Path:
+    spec = demo_spec(tmp, frames=1, resolution=(160, 120), camera_names=CAMERAS, color_camera=True,
+                     depth_view=depth_view, raw_preview=False)  # fmt: skip
+    run_render_job(save_spec(spec, tmp / "spec.json"), env=ENV, timeout=600)
+    return Path(spec.output)
+
+
+@pytest.fixture(scope="module")
+def views(tmp_path_factory):
+    return {v: render(tmp_path_factory.mktemp(v), v) for v in ("shaded", "geometry")}
+
+
+@pytest.mark.parametrize("camera", CAMERAS)
+def test_geometry_view_has_the_shaded_views_labels_and_depth(views, camera):
+    shaded = read_layers(views["shaded"] / camera / "000000.exr")
+    geometry = read_layers(views["geometry"] / camera / "000000.exr")
+    assert shaded["mask_hand"].sum() > 100
+    for k in GEOMETRY:
+        assert np.array_equal(shaded[k], geometry[k]), k
+    assert set(np.unique(geometry["alpha"])) <= {0.0, 1.0}  # one sample per pixel
+    assert len(np.unique(shaded["alpha"])) > 2  # anti-aliased edges
+    # undenoised: the light layers recombine to the combined image (half floats), where the
+    # shaded view's separately denoised layers do not
+    scale = max(1.0, float(geometry["combined"].max()))
+    assert np.abs(recombine(geometry) - geometry["combined"]).max() < 2e-3 * scale
+    assert np.abs(recombine(shaded) - shaded["combined"]).max() > 1e-2
+
+
+@pytest.mark.parametrize("camera", CAMERAS)
+def test_colour_cameras_render_does_not_change(views, camera):
+    a = read_layers(views["shaded"] / camera / "000000_color.exr")
+    b = read_layers(views["geometry"] / camera / "000000_color.exr")
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
+
+
+def test_composite_reads_the_same_labels_off_either_view(views, tmp_path):
+    from generator.compositing.bank import AugmentationBank
+    from generator.compositing.synthetic import write_bank
+
+    bank = AugmentationBank.from_folders(**write_bank(tmp_path, seed=1, textures=2, skins=2, backgrounds=2))
+    rig = Rig.sr300(160, 120)
+    out = {}
+    for v, root in views.items():
+        L = read_layers(root / "chest" / "000000.exr")
+        C = read_layers(root / "chest" / "000000_color.exr")
+        out[v] = composite(L, seed=9, bank=bank, rig=rig, color_layers=C)
+    for k in ("mask", "part", "depth_true"):
+        assert np.array_equal(out["shaded"][k], out["geometry"][k]), k
+    assert out["geometry"]["params"]["color"] == out["shaded"]["params"]["color"]  # metered on C
+
+
+def test_geometry_view_needs_the_colour_camera(tmp_path):
+    with pytest.raises(ConfigError, match="render.depth_view"):
+        demo_spec(tmp_path, frames=1, color_camera=False, depth_view="geometry")
