@@ -1,12 +1,15 @@
 """`synthhands composite`: composite one set of render layers N ways through the SR300 model.
 
     synthhands composite LAYERS.exr --out DIR [--n 8] [--seed 0] [--sheet SHEET.png]
-        [--textures DIR] [--skins DIR] [--backgrounds DIR] [--config composite.yaml] [--set k=v]
-        [--chroma]
+        [--color-layers auto|none|COLOR.exr] [--textures DIR] [--skins DIR] [--backgrounds DIR]
+        [--config composite.yaml] [--set k=v] [--chroma]
 
 LAYERS is a render job's EXR (read with `generator.render.exr.read_layers`), an `.npz` holding the
 layer arrays by name, or `synthetic:WxH` (the numpy capsule hand of
-`generator.compositing.synthetic`). Writes per sample `NNN_color.png`, `NNN_color_on_depth.png`,
+`generator.compositing.synthetic`). The colour camera's render of the same frame (the render
+job's `{frame}_color.exr` beside `{frame}.exr`, taken by default where it exists) then makes every
+colour; a geometry depth view (`render.depth_view: geometry`) has no colour image of its own and
+needs it. Writes per sample `NNN_color.png`, `NNN_color_on_depth.png`,
 `NNN_depth.png` (uint16 mm), `NNN_mask.png` and `NNN_params.json`; `--chroma` adds the raw
 SynthHands-style export `chroma_*.png`. Every file is written to a temporary name and renamed.
 """
@@ -84,7 +87,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", type=Path, help="YAML file of CompositeConfig")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override")
     p.add_argument("--chroma", action="store_true", help="also write the raw chroma export")
+    p.add_argument(
+        "--color-layers",
+        default="auto",
+        metavar="auto|none|PATH",
+        help="the colour camera's render of the frame (auto: LAYERS' `_color.exr` sibling if there)",
+    )
     return p
+
+
+def color_layers_path(layers: str, choice: str) -> Path | None:
+    """The colour camera's EXR to composite with: `choice` as a path, none, or (auto) the render
+    job's `{stem}_color.exr` beside an EXR `layers` where it exists."""
+    if choice == "none":
+        return None
+    if choice != "auto":
+        return Path(choice)
+    path = Path(layers)
+    sibling = path.with_name(f"{path.stem}_color.exr")
+    return sibling if path.suffix.lower() == ".exr" and sibling.is_file() else None
 
 
 def _config(args) -> CompositeConfig:
@@ -103,6 +124,8 @@ def run(args) -> int:
         raise ValueError("--sheet-scale must be in [0.05, 4]")
     config = _config(args)
     layers = load_layers(args.layers)
+    color_path = color_layers_path(args.layers, args.color_layers)
+    color_layers = None if color_path is None else load_layers(str(color_path))
     folders = dict(textures=args.textures, skins=args.skins, backgrounds=args.backgrounds)
     if args.synthetic_bank:
         from generator.compositing.synthetic import write_bank
@@ -114,7 +137,7 @@ def run(args) -> int:
     tiles = []
     for i in range(args.n):
         seed = args.seed + i
-        s = composite(layers, seed=seed, bank=bank, config=config)
+        s = composite(layers, seed=seed, bank=bank, config=config, color_layers=color_layers)
         for key in ("color", "color_on_depth", "depth", "mask"):
             if s[key] is not None:  # no colour view with color.color_view=false
                 _write_png(args.out / f"{i:03d}_{key}.png", s[key])
@@ -132,7 +155,10 @@ def run(args) -> int:
                 sheet, None, fx=args.sheet_scale, fy=args.sheet_scale, interpolation=cv2.INTER_AREA
             )
         _write_png(args.sheet, sheet)
-    print(f"wrote {args.n} composites to {args.out}" + (f", sheet {args.sheet}" if args.sheet else ""))
+    colour = f" (colour from {color_path})" if color_path is not None else ""
+    print(
+        f"wrote {args.n} composites to {args.out}{colour}" + (f", sheet {args.sheet}" if args.sheet else "")
+    )
     return 0
 
 

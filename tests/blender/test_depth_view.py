@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from generator.compositing.compositor import composite
 from generator.config import ConfigError
@@ -81,3 +82,20 @@ def test_composite_reads_the_same_labels_off_either_view(views, tmp_path):
 def test_geometry_view_needs_the_colour_camera(tmp_path):
     with pytest.raises(ConfigError, match="render.depth_view"):
         demo_spec(tmp_path, frames=1, color_camera=False, depth_view="geometry")
+
+
+def test_composite_cli_takes_the_colour_render_beside_the_exr(views, tmp_path):
+    from generator.compositing.bank import AugmentationBank
+    from generator.compositing.cli import main
+    from generator.compositing.synthetic import write_bank
+
+    folders = write_bank(tmp_path / "bank", seed=2, textures=2, skins=2, backgrounds=1)
+    exr = views["geometry"] / "chest" / "000000.exr"
+    args = ["--textures", str(folders["textures"]), "--skins", str(folders["skins"]),
+            "--backgrounds", str(folders["backgrounds"]), "--n", "1", "--seed", "4"]  # fmt: skip
+    assert main([str(exr), "--out", str(tmp_path / "out"), *args]) == 0
+    bank = AugmentationBank.from_folders(**folders)
+    C = read_layers(exr.with_name("000000_color.exr"))
+    want = composite(read_layers(exr), seed=4, bank=bank, color_layers=C)["color"]
+    got = np.asarray(Image.open(tmp_path / "out" / "000_color.png"))
+    assert np.array_equal(got, want)

@@ -36,6 +36,26 @@ def test_cli_writes_samples_sheet_and_chroma(tmp_path, capsys):
     assert "wrote 2 composites" in capsys.readouterr().out
 
 
+def test_cli_composites_with_the_colour_cameras_render(tmp_path):
+    from generator.dataset.calibration import Rig
+
+    layers = hand_object_layers(96, 72)
+    color_layers = hand_object_layers(96, 72, intr=Rig.sr300(96, 72).color)
+    np.savez(tmp_path / "depth.npz", **layers)
+    np.savez(tmp_path / "color.npz", **color_layers)
+    folders = write_bank(tmp_path / "bank", seed=1, textures=2, skins=2, backgrounds=1)
+    bank_args = ["--textures", str(folders["textures"]), "--skins", str(folders["skins"]),
+                 "--backgrounds", str(folders["backgrounds"])]  # fmt: skip
+    argv = [str(tmp_path / "depth.npz"), "--n", "1", "--seed", "3", *bank_args]
+    assert main([*argv, "--out", str(tmp_path / "c"), "--color-layers", str(tmp_path / "color.npz")]) == 0
+    assert main([*argv, "--out", str(tmp_path / "w")]) == 0  # auto: an .npz has no sibling
+    bank = AugmentationBank.from_folders(**folders)
+    want = composite(layers, seed=3, bank=bank, color_layers=color_layers)["color"]
+    got, warped = (cv2.imread(str(tmp_path / d / "000_color.png"))[..., ::-1] for d in ("c", "w"))
+    assert np.array_equal(got, want) and not np.array_equal(warped, want)
+    assert main([*argv, "--out", str(tmp_path / "x"), "--color-layers", str(tmp_path / "none.exr")]) == 2
+
+
 def test_cli_errors_are_clear(tmp_path, capsys):
     assert main([str(tmp_path / "nope.exr"), "--out", str(tmp_path / "o")]) == 2
     assert "nope.exr" in capsys.readouterr().err
