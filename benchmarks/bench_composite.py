@@ -6,7 +6,8 @@ Two figures, both printed by a plain run, with the targets (>= 200/s at 320x240,
 - production (`composite_production_*`), what a build's worker does per (frame, camera) with
   `configs/synthhands.yaml` (`composites_per_render: 1`): one real Blender render of the demo
   scene (hand gripping a can, head_centre camera, standard preset, the colour camera rendered
-  too), rendered once into ~/.cache/synthhands/bench_composite; the bank of the whole asset
+  too and the depth camera's view as a geometry view, as builds do), rendered once into
+  ~/.cache/synthhands/bench_composite; the bank of the whole asset
   catalogue (`synthhands assets build`: 155 textures, 12 skins, 20 backgrounds), as
   `runner.make_bank` makes it; each sample validates both views afresh (so the per-render caches
   on `Layers` start empty and are charged to its one composite), composites with the rendered
@@ -77,9 +78,10 @@ CACHE = Path.home() / ".cache" / "synthhands" / "bench_composite"
 
 def real_render(w: int, h: int, cache: Path = CACHE) -> tuple[Path, Path]:
     """(depth-camera EXR, colour-camera EXR) of one real Blender render of the demo scene (hand
-    gripping a can, head_centre camera, standard preset, `render.color_camera`) at w x h, as a
-    production build renders it; rendered once into `cache` (a minute or two on 2 cores)."""
-    folder = cache / f"{w}x{h}"
+    gripping a can, head_centre camera, standard preset, `render.color_camera`, the depth camera's
+    view as a geometry view) at w x h, as a production build renders it; rendered once into
+    `cache` (a minute or two on 2 cores)."""
+    folder = cache / f"{w}x{h}-geometry"
     depth, color = folder / "render" / "head_centre" / "000000.exr", None
     color = depth.with_name("000000_color.exr")
     if depth.is_file() and color.is_file():
@@ -90,7 +92,7 @@ def real_render(w: int, h: int, cache: Path = CACHE) -> tuple[Path, Path]:
 
     folder.mkdir(parents=True, exist_ok=True)
     spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard",
-                     camera_names=("head_centre",), color_camera=True)  # fmt: skip
+                     camera_names=("head_centre",), color_camera=True, depth_view="geometry")  # fmt: skip
     run_render_job(save_spec(spec, folder / "spec.json"))
     found = sorted(Path(spec.output).rglob("*.exr"))
     if not (depth.is_file() and color.is_file()):
