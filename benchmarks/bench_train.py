@@ -131,10 +131,12 @@ CACHE = Path.home() / ".cache" / "synthhands" / "bench_train"
 
 def real_render_layers(w: int = 640, h: int = 480, cache: Path = CACHE) -> Path:
     """The depth camera's EXR of one real Blender render of the demo scene (hand gripping a can,
-    head_centre camera, standard preset), rendered once into `cache` (a minute or two on 2 cores)."""
-    folder = cache / f"{w}x{h}"
+    head_centre camera, standard preset, rendered as builds do: the colour camera too, into the
+    `_color.exr` beside it, and the depth camera's view as a geometry view), rendered once into
+    `cache` (a minute or two on 2 cores)."""
+    folder = cache / f"{w}x{h}-geometry"
     exr = folder / "render" / "head_centre" / "000000.exr"
-    if exr.is_file():
+    if exr.is_file() and exr.with_name("000000_color.exr").is_file():
         return exr
     from generator.render.demo import demo_spec
     from generator.render.launcher import run_render_job
@@ -142,7 +144,8 @@ def real_render_layers(w: int = 640, h: int = 480, cache: Path = CACHE) -> Path:
 
     folder.mkdir(parents=True, exist_ok=True)
     print(f"rendering the layers fixture into {folder} (once) ...", flush=True)
-    spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard", camera_names=("head_centre",))
+    spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard", camera_names=("head_centre",),
+                     color_camera=True, depth_view="geometry")  # fmt: skip
     run_render_job(save_spec(spec, folder / "spec.json"))
     if not exr.is_file():
         found = [str(f) for f in sorted(Path(spec.output).rglob("*.exr"))]
@@ -163,15 +166,18 @@ def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str]:
 
     layers, source = None, "stick-hand layers (no object)"
     try:
-        layers = validate_layers(read_layers(real_render_layers(640, 480)))
-        source = "layers of a real render"
+        exr = real_render_layers(640, 480)
+        layers = validate_layers(read_layers(exr))
+        color_layers = validate_layers(read_layers(exr.with_name("000000_color.exr")))
+        source = "layers of a real render (both cameras)"
     except Exception as err:  # noqa: BLE001 - report and fall back
         print(f"no real render layers ({err}); using stick-hand layers", flush=True)
     with ShardWriter(root / RAW_DIR, "shard-000000") as writer:
         for i in range(samples):
             sample = make_sample(i, 0, 640, 480, raw=True)
             if layers is not None:  # the stick sample's annotation, the real render's layers
-                sample["layers.npz"] = encode_npz(dict(layers), f"{sample['__key__']}.layers.npz")
+                for entry, value in (("layers.npz", layers), ("color_layers.npz", color_layers)):
+                    sample[entry] = encode_npz(dict(value), f"{sample['__key__']}.{entry}")
             writer.write(sample)
     write_manifest(root, {"generator": "bench_train", "samples": samples, "width": 640, "height": 480}, 0,
                    {"complete": True})  # fmt: skip
