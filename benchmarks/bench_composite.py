@@ -70,6 +70,7 @@ except ImportError:  # a revision of `--against` from before generator/dataset (
         validate_layers,
     )
 from generator.compositing.synthetic import hand_object_layers, write_bank  # noqa: E402
+from generator.scene.spec import view_stem  # noqa: E402
 
 TARGETS = {(320, 240): 200.0, (640, 480): 50.0}
 CACHE = Path.home() / ".cache" / "synthhands" / "bench_composite"
@@ -82,8 +83,8 @@ def real_render(w: int, h: int, cache: Path = CACHE) -> tuple[Path, Path]:
     view as a geometry view) at w x h, as a production build renders it; rendered once into
     `cache` (a minute or two on 2 cores)."""
     folder = cache / f"{w}x{h}-geometry"
-    depth, color = folder / "render" / "head_centre" / "000000.exr", None
-    color = depth.with_name("000000_color.exr")
+    depth = folder / "render" / "head_centre" / f"{view_stem(0)}.exr"
+    color = depth.with_name(f"{view_stem(0, color=True)}.exr")
     if depth.is_file() and color.is_file():
         return depth, color
     from generator.render.demo import demo_spec

@@ -23,6 +23,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from generator.config import from_dict  # noqa: E402
+from generator.scene.spec import view_stem  # noqa: E402
 from training import train_halnet, train_jornet  # noqa: E402
 from training.config import HALNetConfig, JORNetConfig  # noqa: E402
 from training.data.datasets import FrameDataset  # noqa: E402
@@ -135,8 +136,8 @@ def real_render_layers(w: int = 640, h: int = 480, cache: Path = CACHE) -> Path:
     `_color.exr` beside it, and the depth camera's view as a geometry view), rendered once into
     `cache` (a minute or two on 2 cores)."""
     folder = cache / f"{w}x{h}-geometry"
-    exr = folder / "render" / "head_centre" / "000000.exr"
-    if exr.is_file() and exr.with_name("000000_color.exr").is_file():
+    exr = folder / "render" / "head_centre" / f"{view_stem(0)}.exr"
+    if exr.is_file() and exr.with_name(f"{view_stem(0, color=True)}.exr").is_file():
         return exr
     from generator.render.demo import demo_spec
     from generator.render.launcher import run_render_job
@@ -168,7 +169,7 @@ def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str]:
     try:
         exr = real_render_layers(640, 480)
         layers = validate_layers(read_layers(exr))
-        color_layers = validate_layers(read_layers(exr.with_name("000000_color.exr")))
+        color_layers = validate_layers(read_layers(exr.with_name(f"{view_stem(0, color=True)}.exr")))
         source = "layers of a real render (both cameras)"
     except Exception as err:  # noqa: BLE001 - report and fall back
         print(f"no real render layers ({err}); using stick-hand layers", flush=True)

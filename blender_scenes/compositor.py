@@ -59,9 +59,8 @@ def enable_passes(view_layer):
         aov.type = "COLOR"
 
 
-def _denoise(nt, image, albedo, normal, settings: dict, nodes: list):
+def _denoise(nt, image, albedo, normal, settings: dict):
     dn = nt.nodes.new("CompositorNodeDenoise")
-    nodes.append(dn)
     nt.links.new(image, dn.inputs["Image"])
     if albedo is not None:
         nt.links.new(albedo, dn.inputs["Albedo"])
@@ -72,7 +71,7 @@ def _denoise(nt, image, albedo, normal, settings: dict, nodes: list):
     return dn.outputs["Image"]
 
 
-def _light_sum(nt, rl, kind: str, denoise: dict | None, nodes: list):
+def _light_sum(nt, rl, kind: str, denoise: dict | None):
     add = nt.nodes.new("ShaderNodeMix")
     add.data_type = "RGBA"
     add.blend_type = "ADD"
@@ -84,7 +83,7 @@ def _light_sum(nt, rl, kind: str, denoise: dict | None, nodes: list):
     if not denoise:
         return summed
     # light carries no albedo: the normal is the only guide
-    return _denoise(nt, summed, None, rl.outputs["Denoising Normal"], denoise, nodes)
+    return _denoise(nt, summed, None, rl.outputs["Denoising Normal"], denoise)
 
 
 def _file_output(nt, directory: str, name: str, fmt: str, depth: str):
@@ -112,14 +111,13 @@ class Outputs:
         Cycles' own denoiser is off: the combined image is denoised here too (albedo and normal
         guides), where the prefilter and quality can be chosen per preset.
         """
-        nt = bpy.data.node_groups.new("synthhands_layers", "CompositorNodeTree")
+        self.nt = nt = bpy.data.node_groups.new("synthhands_layers", "CompositorNodeTree")
         scene.compositing_node_group = nt
         rl = nt.nodes.new("CompositorNodeRLayers")
         rl.scene = scene
-        self.denoisers: list = []
         built = {
-            "<diffuse light>": _light_sum(nt, rl, "Diffuse", denoise, self.denoisers),
-            "<glossy light>": _light_sum(nt, rl, "Glossy", denoise, self.denoisers),
+            "<diffuse light>": _light_sum(nt, rl, "Diffuse", denoise),
+            "<glossy light>": _light_sum(nt, rl, "Glossy", denoise),
             "<combined>": rl.outputs["Image"],
         }
         if denoise:
@@ -129,7 +127,6 @@ class Outputs:
                 rl.outputs["Denoising Albedo"],
                 rl.outputs["Denoising Normal"],
                 denoise,
-                self.denoisers,
             )
         # one multilayer EXR: at half depth Blender still writes FLOAT and VECTOR sockets (depth,
         # normals, UV, index, alpha) as float32 and only the colour layers as half
@@ -162,8 +159,9 @@ class Outputs:
     def set_denoising(self, on: bool) -> None:
         """Denoise the next render (when the graph has denoisers) or pass its layers through as
         rendered: a muted Denoise node hands its Image input on."""
-        for node in self.denoisers:
-            node.mute = not on
+        for node in self.nt.nodes:
+            if node.bl_idname == "CompositorNodeDenoise":
+                node.mute = not on
 
     def point_to(self, directory: str, stem: str):
         """Next render writes `{directory}/{stem}.exr` and `{directory}/{stem}_raw.png`."""

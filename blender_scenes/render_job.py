@@ -66,10 +66,6 @@ def peak_rss_kb() -> int:
     return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
-def frame_stem(frame: int) -> str:
-    return f"{frame:06d}"
-
-
 def set_window(scene, window: tuple[int, int, int, int] | None) -> None:
     """Render only `window` (x0, y0, x1, y1; None: the whole frame) and name it in the EXR's Note
     (`generator.dataset.layers.window_note`)."""
@@ -124,6 +120,7 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
 
     from blender_scenes.scene import BuiltScene
     from generator.dataset.seeds import render_seed
+    from generator.scene.spec import view_stem
 
     t0, c0 = time.perf_counter(), time.process_time()
     built = BuiltScene(spec)
@@ -137,14 +134,14 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
     out = Path(spec.output)
     count = 0
     numbers = spec.frame_numbers()[: frames or None]
+    geometry = spec.render.depth_view == "geometry"
     for t, frame in enumerate(numbers):
         built.pose_frame(t)
         for ci, name in enumerate(names):
-            geometry = spec.render.depth_view == "geometry"
-            views = [(name, built.cameras[name], frame_stem(frame), geometry)]
+            views = [(name, built.cameras[name], view_stem(frame), geometry)]
             if name in built.color_cameras:
                 color = built.color_cameras[name][0]
-                views.append((f"{name} color", color, f"{frame_stem(frame)}_color", False))
+                views.append((f"{name} color", color, view_stem(frame, color=True), False))
             for label, camera, stem, geometry_view in views:
                 t1, c1 = time.perf_counter(), time.process_time()
                 partial = out / name / ".partial"

@@ -20,14 +20,7 @@ from blender_scenes.hand_rig import HandRig, build_arm, set_arm_vertices
 from generator.dataset.calibration import Intrinsics, Rig
 from generator.dataset.layers import PART_ARM, PASS_INDEX
 from generator.scene import arm
-from generator.scene.spec import (
-    GEOMETRY_VIEW,
-    PRESETS,
-    SceneSpec,
-    arm_geometry,
-    hand_frames,
-    object_world_poses,
-)
+from generator.scene.spec import PRESETS, SceneSpec, arm_geometry, hand_frames, object_world_poses
 
 GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")
 CROP_MARGIN_PX = 16
@@ -82,10 +75,10 @@ def configure_render(scene, spec: SceneSpec) -> str:
         scene.render.threads_mode = "FIXED"
         scene.render.threads = r.threads
     c = scene.cycles
-    c.samples = r.resolved_samples()
+    c.samples = r.view_settings()["samples"]
     c.use_adaptive_sampling = False  # same work for every pixel: comparable timings, no seams
     c.use_denoising = False  # the compositor denoises combined and light layers (compositor.py)
-    c.max_bounces = preset["max_bounces"]
+    c.max_bounces = r.view_settings()["max_bounces"]
     c.diffuse_bounces = min(4, preset["max_bounces"])
     c.glossy_bounces = min(4, preset["max_bounces"])
     c.transparent_max_bounces = 8
@@ -246,10 +239,9 @@ class BuiltScene:
     def set_view(self, geometry: bool) -> None:
         """Render the next view as a geometry view (`RenderSpec.depth_view`: one sample, no
         bounces, no denoising) or with the preset's settings. Persistent data survive either."""
-        c, r = self.scene.cycles, self.spec.render
-        preset = PRESETS[r.preset]
-        c.samples = GEOMETRY_VIEW["samples"] if geometry else r.resolved_samples()
-        c.max_bounces = GEOMETRY_VIEW["max_bounces"] if geometry else preset["max_bounces"]
+        settings = self.spec.render.view_settings(geometry)
+        self.scene.cycles.samples = settings["samples"]
+        self.scene.cycles.max_bounces = settings["max_bounces"]
         self.outputs.set_denoising(not geometry)
 
     def _arm_vertices(self, t: int) -> np.ndarray:

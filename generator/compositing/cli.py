@@ -29,6 +29,7 @@ from generator.compositing.bank import AugmentationBank
 from generator.compositing.compositor import CompositeConfig, chroma_export, composite
 from generator.compositing.sheet import contact_sheet, sample_tile
 from generator.config import ConfigError, from_dict, load_config, merge, parse_override
+from generator.scene.spec import COLOR_VIEW_SUFFIX
 
 
 def load_layers(spec: str) -> dict:
@@ -104,7 +105,7 @@ def color_layers_path(layers: str, choice: str) -> Path | None:
     if choice != "auto":
         return Path(choice)
     path = Path(layers)
-    sibling = path.with_name(f"{path.stem}_color.exr")
+    sibling = path.with_name(f"{path.stem}{COLOR_VIEW_SUFFIX}.exr")
     return sibling if path.suffix.lower() == ".exr" and sibling.is_file() else None
 
 

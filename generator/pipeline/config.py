@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from generator.compositing.compositor import CompositeConfig
 from generator.config import ConfigError
 from generator.scene.cameras import CAMERA_NAMES
-from generator.scene.spec import DEPTH_VIEWS
+from generator.scene.spec import DEPTH_VIEWS, check_depth_view
 
 MOTION_SOURCES = ("procedural", "captured", "mix")
 
@@ -105,8 +105,7 @@ class RenderSettings:
             raise ConfigError(
                 f"render.resolution: expected [width, height] in 16..4096, got {self.resolution}"
             )
-        if self.depth_view == "geometry" and not self.color_camera:
-            raise ConfigError("render.depth_view: 'geometry' needs render.color_camera: true")
+        check_depth_view(self.depth_view, self.color_camera)
 
     def resolved_depth_view(self) -> str:
         if self.depth_view == "auto":

@@ -228,12 +228,14 @@ def make_scene_spec(ctx: BuildContext, config: BuildConfig, plan: planning.Scene
 
 
 def _frame_files(spec, work: Path) -> list[Path]:
-    stems = ["{:06d}"] + (["{:06d}_color"] if spec.render.color_camera else [])
+    from generator.scene.spec import view_stem
+
+    views = (False, True) if spec.render.color_camera else (False,)
     return [
-        work / "render" / c.name / f"{stem.format(f)}.exr"
+        work / "render" / c.name / f"{view_stem(f, color)}.exr"
         for f in spec.frame_numbers()
         for c in spec.cameras
-        for stem in stems
+        for color in views
     ]
 
 
@@ -264,6 +266,7 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
     from generator.dataset.layers import validate_layers
     from generator.pipeline.annotate import camera_rig, sample_annotation, with_pixel_labels
     from generator.render.exr import read_layers
+    from generator.scene.spec import view_stem
 
     work = planning.work_dir(Path(ctx.out_dir), plan)
     spec, motion, motion_frames = make_scene_spec(ctx, config, plan, work)
@@ -276,11 +279,11 @@ def scene_samples(ctx: BuildContext, config: BuildConfig, plan: planning.ScenePl
         motion_frame = int(motion_frames[t])
         for ci, cam in enumerate(spec.cameras):
             # validated once: the K composites reuse the checked arrays and their per-render caches
-            layers = validate_layers(read_layers(work / "render" / cam.name / f"{frame:06d}.exr"))
+            layers = validate_layers(read_layers(work / "render" / cam.name / f"{view_stem(frame)}.exr"))
             color_layers = None
             if spec.render.color_camera:
                 color_layers = validate_layers(
-                    read_layers(work / "render" / cam.name / f"{frame:06d}_color.exr")
+                    read_layers(work / "render" / cam.name / f"{view_stem(frame, color=True)}.exr")
                 )
             rig = camera_rig(spec, cam)
             base = sample_annotation(

@@ -176,23 +176,21 @@ def image_problems(images: dict[str, np.ndarray], ann: dict) -> list[str]:
     return problems
 
 
-def layer_problems(layers: dict[str, np.ndarray], ann: dict) -> list[str]:
+def layer_problems(
+    layers: dict[str, np.ndarray], ann: dict | None, entry: str = codec.RAW_LAYERS
+) -> list[str]:
+    """What is wrong with one entry's render layers; with `ann`, also their size against its
+    intrinsics."""
     try:
         layers = validate_layers(layers)
     except LayerError as err:
-        return [f"layers.npz: {err}"]
+        return [f"{entry}: {err}"]
+    if ann is None:
+        return []
     intr = ann.get("intrinsics") or {}
     hw = (intr.get("height"), intr.get("width"))
     if layers["depth"].shape[:2] != hw:
-        return [f"layers.npz depth is {layers['depth'].shape[:2]}, intrinsics say {hw}"]
-    return []
-
-
-def color_layer_problems(layers: dict[str, np.ndarray]) -> list[str]:
-    try:
-        validate_layers(layers)
-    except LayerError as err:
-        return [f"color_layers.npz: {err}"]
+        return [f"{entry} depth is {layers['depth'].shape[:2]}, intrinsics say {hw}"]
     return []
 
 
@@ -253,7 +251,7 @@ def pixel_label_problems(images: dict[str, np.ndarray], ann: dict) -> list[str]:
 
 def sample_problems(raw: dict, tol_px: float = 1.0) -> list[str]:
     """Decode one raw tar sample and list what is wrong with it."""
-    is_raw = "layers.npz" in raw
+    is_raw = codec.RAW_LAYERS in raw
     try:
         data, ann = codec.decode_any(raw)
     except codec.SampleError as err:
@@ -268,7 +266,9 @@ def sample_problems(raw: dict, tol_px: float = 1.0) -> list[str]:
             color_layers = codec.decode_raw_color_layers(raw)
         except codec.SampleError as err:
             return problems + [str(err)]
-        return problems + ([] if color_layers is None else color_layer_problems(color_layers))
+        return problems + (
+            [] if color_layers is None else layer_problems(color_layers, None, codec.RAW_COLOR_LAYERS)
+        )
     image = image_problems(data, ann)
     return problems + image + ([] if image else pixel_label_problems(data, ann))
 

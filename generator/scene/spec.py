@@ -54,6 +54,25 @@ GEOMETRY_VIEW = {"samples": 1, "max_bounces": 0}
 the depth, object and material index passes (Cycles writes them from sample 0 only, so a shaded
 render with the same seed has the same ones), and no bounce is needed for albedo, normals or UV."""
 
+COLOR_VIEW_SUFFIX = "_color"
+"""The colour camera's files of a (frame, camera) carry this after the frame's stem (`view_stem`)."""
+
+
+def view_stem(frame: int, color: bool = False) -> str:
+    """File stem of one render of the render job: `{frame:06d}` for the depth camera's view,
+    `{frame:06d}_color` for its colour camera's (`RenderSpec.color_camera`)."""
+    return f"{frame:06d}" + (COLOR_VIEW_SUFFIX if color else "")
+
+
+def check_depth_view(depth_view: str, color_camera: bool) -> None:
+    """ConfigError when a geometry depth view is asked for without the colour camera's render
+    (`RenderSpec.depth_view`): the colour view would then be warped from a one-sample image."""
+    if depth_view == "geometry" and not color_camera:
+        raise ConfigError(
+            "render.depth_view: 'geometry' needs render.color_camera: true (without the colour "
+            "camera's render the colour view is warped from the depth view's shaded image)"
+        )
+
 
 def _as_array(values, key: str) -> np.ndarray:
     try:
@@ -248,14 +267,16 @@ class RenderSpec:
             raise ConfigError(
                 f"render.resolution: expected [width, height] in 8..8192, got {self.resolution}"
             )
-        if self.depth_view == "geometry" and not self.color_camera:
-            raise ConfigError(
-                "render.depth_view: 'geometry' needs render.color_camera (without the colour "
-                "camera's render the colour view is warped from the depth view's shaded image)"
-            )
+        check_depth_view(self.depth_view, self.color_camera)
 
     def resolved_samples(self) -> int:
         return self.samples or PRESETS[self.preset]["samples"]
+
+    def view_settings(self, geometry: bool = False) -> dict:
+        """Cycles' samples and max bounces of one view: the preset's, or a geometry view's."""
+        if geometry:
+            return dict(GEOMETRY_VIEW)
+        return {"samples": self.resolved_samples(), "max_bounces": PRESETS[self.preset]["max_bounces"]}
 
     def denoise_settings(self) -> dict | None:
         """The OIDN settings of every denoise pass (None: no denoising): the preset's, with the
