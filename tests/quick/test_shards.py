@@ -120,6 +120,20 @@ def test_raw_sample_keeps_the_colour_cameras_render():
         codec.decode_raw_color_layers(cut)
 
 
+def test_validate_names_a_broken_colour_render_in_a_raw_sample():
+    from generator.pipeline.validate import sample_problems
+
+    ann, images = _sample()
+    layers = raw_layers(images)
+    good = codec.encode_raw_sample(ann.key, layers, ann, layers)
+    assert sample_problems(good) == []
+    bad = dict(layers, alpha=np.full_like(layers["alpha"], np.nan))
+    broken = dict(good, **{"color_layers.npz": codec.encode_npz(bad)})
+    assert any(p.startswith("color_layers.npz") and "alpha" in p for p in sample_problems(broken))
+    cut = dict(good, **{"color_layers.npz": good["color_layers.npz"][:200]})
+    assert any("color_layers.npz" in p for p in sample_problems(cut))
+
+
 def test_shard_write_read_round_trip_through_webdataset(tmp_path):
     samples = _samples(3)
     with sh.ShardWriter(tmp_path, "shard-000000") as w:
