@@ -32,6 +32,7 @@ import cv2
 import numpy as np
 
 from generator.dataset.layers import LayerError, validate_layers
+from generator.dataset.npz import NpzError, read_npz
 
 if TYPE_CHECKING:  # the annotation module builds on this one
     from generator.dataset.annotation import Annotation
@@ -60,6 +61,11 @@ REQUIRED_IMAGES = ("color", "color_on_depth", "depth", "mask")
 RAW_LAYERS, RAW_COLOR_LAYERS = "layers.npz", "color_layers.npz"
 """A raw sample's entries: the depth camera's render layers, and the colour camera's of the same
 frame where it was rendered (`render.color_camera`)."""
+
+RAW_WINDOW = "window"
+"""The array of a raw layers `.npz` that says where its layers lie: (y0, x0, height, width) int64,
+the layers being the box at row y0, column x0 of a height x width frame whose every layer is zero
+(every bit) outside the box. An `.npz` without it holds full frames (raw shards written before it)."""
 
 
 class SampleError(ValueError):
@@ -242,11 +248,11 @@ def encode_npz(arrays: dict[str, np.ndarray], where: str = "?") -> bytes:
 
 
 def decode_npz(data: bytes, where: str = "?") -> dict[str, np.ndarray]:
+    """`.npz` bytes -> its arrays, read-only (`generator.dataset.npz.read_npz`)."""
     try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as z:
-            return {k: z[k] for k in z.files}
-    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
-        raise SampleError(f"{where}: cannot read npz: {err}") from err
+        return read_npz(data)
+    except NpzError as err:
+        raise SampleError(f"{where}: cannot read npz: {err}") from None
 
 
 def encode_raw_sample(
@@ -271,19 +277,43 @@ def encode_raw_sample(
 
 
 def _as_stored(layers: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The layers as `layers.npz` stores them: a float32 layer whose every value is a half float
-    as float16, the rest unchanged. The render job writes colour layers as half floats
+    """The layers as `layers.npz` stores them, exactly: cut to the box outside which every layer is
+    zero, with that box as `RAW_WINDOW`; a float32 layer whose every value is a half float as
+    float16, the rest unchanged.
+
+    A render covers about a third of its frame (the hand, the arm, the object; the render job
+    crops Cycles to that window), and deflating or inflating the empty rest cost two thirds of
+    the time for a few bytes. The render job writes colour layers as half floats
     (`RenderSpec.exr_half`), so storing them as float32 doubled their bytes and the deflate time
     for nothing; the check keeps it lossless for any other input (depth, normals, UV, full-float
     renders stay float32)."""
-    out = {}
+    (rows, cols), (h, w) = _content_box(layers), layers["depth"].shape
+    out = {RAW_WINDOW: np.array([rows.start, cols.start, h, w], np.int64)}
     for name, a in layers.items():
+        a = a[rows, cols]
         if a.dtype == np.float32:
             half = a.astype(np.float16)
             if np.array_equal(half.astype(np.float32), a):  # NaNs were refused by validate_layers
                 a = half
         out[name] = a
     return out
+
+
+def _content_box(layers: dict[str, np.ndarray]) -> tuple[slice, slice]:
+    """(rows, cols) of the smallest box outside which every bit of every (H, W, ...) layer is zero
+    (bits, so that a -0.0 is kept); empty slices for layers that are all zero."""
+    h, w = layers["depth"].shape
+    rows, cols = np.zeros(h, bool), np.zeros(w, bool)
+    for a in layers.values():
+        # OR-reductions of 64-bit words over whole rows and columns: ~10x numpy's any() on values
+        b = np.ascontiguousarray(a).reshape(h, -1).view(np.uint8)
+        words = b.view(np.uint64) if b.shape[1] % 8 == 0 else b
+        rows |= np.bitwise_or.reduce(words, axis=1) != 0
+        cols |= np.bitwise_or.reduce(words, axis=0).view(np.uint8).reshape(w, -1).any(axis=1)
+    if not rows.any():
+        return slice(0, 0), slice(0, 0)
+    r, c = np.flatnonzero(rows), np.flatnonzero(cols)
+    return slice(int(r[0]), int(r[-1]) + 1), slice(int(c[0]), int(c[-1]) + 1)
 
 
 def decode_raw_sample(sample: dict) -> tuple[dict[str, np.ndarray], dict]:
@@ -303,8 +333,32 @@ def decode_raw_color_layers(sample: dict) -> dict[str, np.ndarray] | None:
 
 
 def _decode_layers(sample: dict, entry: str) -> dict[str, np.ndarray]:
-    layers = decode_npz(sample[entry], f"{sample.get('__key__', '?')}.{entry}")
-    return {k: v.astype(np.float32) if v.dtype == np.float16 else v for k, v in layers.items()}
+    """A raw layers entry -> full-frame layers (new, writable arrays; float16 back to float32)."""
+    where = f"{sample.get('__key__', '?')}.{entry}"
+    stored = decode_npz(sample[entry], where)
+    window = stored.pop(RAW_WINDOW, None)
+    out = {}
+    for name, a in stored.items():
+        dtype = np.float32 if a.dtype == np.float16 else a.dtype
+        if window is None:
+            out[name] = a.astype(dtype)  # a copy: the decoded bytes are read-only
+            continue
+        y0, x0, h, w = _window(window, a, f"{where}: {name}")
+        full = np.zeros((h, w) + a.shape[2:], dtype)
+        full[y0 : y0 + a.shape[0], x0 : x0 + a.shape[1]] = a
+        out[name] = full
+    return out
+
+
+def _window(window: np.ndarray, a: np.ndarray, where: str) -> tuple[int, int, int, int]:
+    """(y0, x0, height, width) of a stored `RAW_WINDOW`, checked against the cut layer `a`."""
+    if window.shape != (4,) or window.dtype.kind not in "iu":
+        raise SampleError(f"{where}: {RAW_WINDOW} is {window.dtype} {window.shape}, not 4 integers")
+    y0, x0, h, w = (int(v) for v in window)
+    if a.ndim < 2 or min(y0, x0) < 0 or y0 + a.shape[0] > h or x0 + a.shape[1] > w:
+        raise SampleError(f"{where}: a {a.shape[:2]} layer at row {y0}, column {x0} does not fit "
+                          f"the {w}x{h} frame of {RAW_WINDOW}")  # fmt: skip
+    return y0, x0, h, w
 
 
 def decode_any(sample: dict, images=None) -> tuple[dict[str, np.ndarray], dict]:

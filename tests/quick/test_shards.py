@@ -120,6 +120,55 @@ def test_raw_sample_keeps_the_colour_cameras_render():
         codec.decode_raw_color_layers(cut)
 
 
+def _boxed_layers(rows=slice(10, 40), cols=slice(20, 70)):
+    """The fixture's raw layers with every layer zero outside (rows, cols) of the 96x72 frame."""
+    ann, images = _sample()
+    layers = raw_layers(images)
+    for k, v in layers.items():
+        keep = np.zeros(v.shape[:2], bool)
+        keep[rows, cols] = True
+        layers[k] = np.where(keep.reshape(keep.shape + (1,) * (v.ndim - 2)), v, np.zeros((), v.dtype))
+    return ann, layers
+
+
+def test_raw_layers_are_stored_cut_to_their_content_and_come_back_bit_for_bit():
+    ann, layers = _boxed_layers()
+    layers["normal"][5, 80, 1] = -0.0  # a sign bit alone, outside the box: it must survive
+    s = codec.encode_raw_sample(ann.key, layers, ann)
+    with np.load(__import__("io").BytesIO(s["layers.npz"])) as z:  # plain numpy reads the cut layers
+        assert z["window"].tolist() == [5, 20, 72, 96]
+        assert z["albedo"].shape == (35, 61, 3) and z["mask_hand"].shape == (35, 61)
+    back, _ = codec.decode_raw_sample(s)
+    for k, v in layers.items():
+        want = v.astype(np.float32) if v.dtype == np.float16 else v
+        assert back[k].shape == v.shape and back[k].dtype == want.dtype, k
+        assert back[k].tobytes() == np.ascontiguousarray(want).tobytes(), k
+        assert back[k].flags.writeable, k
+    assert np.signbit(back["normal"][5, 80, 1])
+    empty = {k: np.zeros_like(v) for k, v in layers.items()}  # nothing rendered at all
+    back, _ = codec.decode_raw_sample(codec.encode_raw_sample(ann.key, empty, ann))
+    assert all(back[k].shape == v.shape and not back[k].any() for k, v in empty.items())
+
+
+def test_raw_layers_written_before_the_window_still_decode():
+    ann, layers = _boxed_layers()
+    full = {k: v.astype(np.float32) if v.dtype == np.float16 else v for k, v in layers.items()}
+    old = {"__key__": ann.key, "layers.npz": codec.encode_npz(full), "json": ann.to_json()}
+    back, _ = codec.decode_raw_sample(old)
+    for k, v in full.items():
+        assert back[k].dtype == v.dtype and np.array_equal(back[k], v) and back[k].flags.writeable, k
+
+
+def test_a_raw_window_that_does_not_fit_is_refused_naming_it():
+    ann, layers = _boxed_layers()
+    stored = codec._as_stored(codec.validate_layers(layers))
+    for window in ([50, 20, 72, 96], [5, 20, 72], [-1, 0, 72, 96]):
+        bad = {"__key__": ann.key, "layers.npz": codec.encode_npz(dict(stored, window=np.array(window))),
+               "json": ann.to_json()}  # fmt: skip
+        with pytest.raises(codec.SampleError, match="layers.npz.*window"):
+            codec.decode_raw_sample(bad)
+
+
 def test_validate_names_a_broken_colour_render_in_a_raw_sample():
     from generator.pipeline.validate import sample_problems
 
