@@ -4,6 +4,13 @@ Samples are the synthetic ones of `tests.fixtures.synthetic_dataset` (real annot
 with Gaussian noise added to colour (sigma 4 levels) and depth (sigma 2 mm on valid pixels), so
 the PNGs compress roughly like sensor-simulated composites rather than like flat drawings; real
 textured composites may compress differently. Prints `FIGURE name value unit` lines for make bench.
+
+Raw-layer samples (`raw_layers: true`, what training's on-the-fly compositing decodes every
+epoch) are timed on the layers of a real render: `benchmarks/bench_composite.py`'s 640x480 demo
+frame (both cameras, the depth camera's view a geometry view, as builds render; rendered once into
+its cache), encoded with `codec.encode_raw_sample` and decoded with `decode_raw_sample` and
+`decode_raw_color_layers`, best of several rounds. `--raw-against REV` times git revision REV's
+codec on the same layers in the same run, rounds interleaved between two worker processes.
 """
 
 from __future__ import annotations
@@ -14,6 +21,8 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[var] = "1"  # one core, before numpy/cv2 load
 
 import argparse  # noqa: E402
+import json  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
@@ -104,15 +113,115 @@ def png_levels(n: int, width: int, height: int, levels=(1, 3, 6)) -> None:
         print(f"FIGURE png_level{level}_time_ratio_{width}x{height} {t / t_ref:.2f} x")
 
 
+def raw_worker(tree: str) -> None:
+    """Serve `N` lines on stdin: N encode + decode rounds of the real render's raw sample with the
+    codec of the code tree `tree`; print "encode_s decode_s bytes" (best round)."""
+    sys.path.insert(0, tree)
+    for name in [m for m in sys.modules if m == "generator" or m.startswith("generator.")]:
+        del sys.modules[name]  # this tree's modules, imported above: take the tree's own
+    import generator
+    from generator.dataset import codec as c
+    from generator.dataset.annotation import Annotation
+
+    if not Path(generator.__file__).resolve().is_relative_to(Path(tree).resolve()):
+        raise SystemExit(f"worker for {tree} imported generator from {generator.__file__}")
+    from generator.compositing import _heap
+    from generator.dataset.layers import validate_layers
+    from generator.render.exr import read_layers
+
+    _heap.keep_freed_memory()  # as in a training loader, whose compositor sets it on first use
+    depth_exr, color_exr = _raw_fixture()
+    layers, color = validate_layers(read_layers(depth_exr)), validate_layers(read_layers(color_exr))
+    key = "bench/head_centre/00000000"
+    ann = Annotation.from_dict(json.loads(_stick_annotation_json(key)))
+    print("ready", flush=True)
+    for line in sys.stdin:
+        best = [float("inf")] * 2
+        for _ in range(int(line)):
+            t0 = time.perf_counter()
+            sample = c.encode_raw_sample(key, layers, ann, color)
+            t1 = time.perf_counter()
+            c.decode_raw_sample(sample), c.decode_raw_color_layers(sample)
+            t2 = time.perf_counter()
+            best = [min(best[0], t1 - t0), min(best[1], t2 - t1)]
+        size = len(sample[c.RAW_LAYERS]) + len(sample[c.RAW_COLOR_LAYERS])
+        print(best[0], best[1], size, flush=True)
+
+
+def _raw_fixture() -> tuple[Path, Path]:
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_composite import real_render
+
+    return real_render(640, 480)
+
+
+def _stick_annotation_json(key: str) -> bytes:
+    """A valid annotation for the raw sample (its cost does not depend on it)."""
+    from training.data.stick_shards import make_sample
+
+    sample = make_sample(0, 0, 640, 480, raw=True)
+    ann = json.loads(sample["json"])
+    ann["key"] = key
+    return json.dumps(ann).encode()
+
+
+def raw_layers(rounds: int, per_round: int, against: str | None) -> None:
+    """Encode and decode ms and bytes of the real render's raw sample, this tree (and `against`)."""
+    from revisions import export
+
+    _raw_fixture()  # rendered once, before the workers time anything
+    root = str(Path(__file__).resolve().parent.parent)
+    with tempfile.TemporaryDirectory() as tmp:
+        trees = {"this tree": root}
+        if against:
+            trees[against] = str(export(against, Path(tmp) / "rev", ("generator", "handmodel")))
+        cmd = {name: [sys.executable, __file__, "--raw-worker", tree] for name, tree in trees.items()}
+        pipes = dict(stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=tmp)
+        procs = {name: subprocess.Popen(c, **pipes) for name, c in cmd.items()}
+        for name, proc in procs.items():
+            if proc.stdout.readline().strip() != "ready":
+                raise SystemExit(f"the raw-layer worker for {name} failed to start")
+        best = {name: [float("inf"), float("inf"), 0] for name in trees}
+        for _ in range(rounds):
+            for name, proc in procs.items():
+                proc.stdin.write(f"{per_round}\n")
+                proc.stdin.flush()
+                enc, dec, size = (float(x) for x in proc.stdout.readline().split())
+                best[name] = [min(best[name][0], enc), min(best[name][1], dec), int(size)]
+        for proc in procs.values():
+            proc.stdin.close()
+            proc.wait()
+    for name, (enc, dec, size) in best.items():
+        print(f"raw sample, 640x480 real render, both cameras ({name}): {size / 1e6:.2f} MB, "
+              f"encode {enc * 1e3:.1f} ms, decode {dec * 1e3:.1f} ms")  # fmt: skip
+    enc, dec, size = best["this tree"]
+    print(f"FIGURE raw_sample_bytes_640x480 {size / 1e6:.3f} MB")
+    print(f"FIGURE raw_sample_encode_640x480 {enc * 1e3:.1f} ms")
+    print(f"FIGURE raw_sample_decode_640x480 {dec * 1e3:.1f} ms")
+    if against:
+        enc0, dec0, size0 = best[against]
+        ratios = f"bytes {size / size0:.3f}x, encode {enc / enc0:.3f}x, decode {dec / dec0:.3f}x"
+        print(f"against {against}: {ratios}")
+        print(f"FIGURE raw_sample_decode_against_rev {dec / dec0:.3f} x")
+        print(f"FIGURE raw_sample_encode_against_rev {enc / enc0:.3f} x")
+
+
 def main() -> None:
+    if len(sys.argv) == 3 and sys.argv[1] == "--raw-worker":
+        raw_worker(sys.argv[2])
+        return
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer samples (the make bench default)")
     ap.add_argument("--full", action="store_true", help="more samples")
+    ap.add_argument("--raw-against", metavar="REV", help="also time git revision REV's raw-layer codec")
+    ap.add_argument("--only-raw", action="store_true", help="only the raw-layer figures")
     args = ap.parse_args()
     n = 200 if args.full else 40
-    for width, height in ((320, 240), (640, 480)):
-        run(n, width, height)
-    png_levels(n // 2, 320, 240)
+    if not args.only_raw:
+        for width, height in ((320, 240), (640, 480)):
+            run(n, width, height)
+        png_levels(n // 2, 320, 240)
+    raw_layers(rounds=3 if args.quick else 5, per_round=3, against=args.raw_against)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,22 @@ threads, the paper's trimmed trunk versus the full ResNet-50 in the same run; tr
 data-loader samples/s of one worker (one process preparing samples from 640x480 shards).
 
     OMP_NUM_THREADS=2 .venv/bin/python benchmarks/bench_train.py [--repeats 10]
+    .venv/bin/python benchmarks/bench_train.py --against REV [--quick]
+
+The on-the-fly-compositing loader figure (`halnet_composite_loader_*`): one worker prepares HALNet
+samples (`data.composite: true`, `FrameDataset(..., train=True)`) from a raw-layer shard whose every
+sample is stored as a build stores it (`generator.dataset.codec.encode_raw_sample`, so its layer
+dtypes and bytes, and the decode they cost the loader, are a build's): the layers of one real
+Blender render of the demo scene (hand gripping a can, both cameras, 640x480; rendered once into
+~/.cache/synthhands/bench_train), the annotations stick-hand ones, the bank the asset catalogue's.
+Timed per sample after `--composite-warmup` untimed ones.
+
+`--against REV` times only that loader, in this tree and in git revision REV (exported into a
+temporary folder) in ONE run: one worker process per tree, each writing its shard with its own
+tree's codec (each tree reads what its own build writes) from the same cached render; the workers
+take turns, round by round, so that load from other processes hits both alike. Prints samples/s,
+per-sample median / p10 / p90 and the raw bytes per sample of each tree, and the ratios this tree /
+REV; skips the rest of the benchmark.
 
 Prints `FIGURE name value unit` lines (collected by `make bench`) and a readable summary. The
 paper (Titan X Pascal GPU): HALNet 10 ms vs 18 ms untrimmed, JORNet 6 ms vs 11 ms.
@@ -11,8 +27,10 @@ paper (Titan X Pascal GPU): HALNet 10 ms vs 18 ms untrimmed, JORNet 6 ms vs 11 m
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -20,7 +38,11 @@ from pathlib import Path
 
 import torch
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+REPO = Path(__file__).resolve().parents[1]
+if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--loader-worker":
+    sys.path.insert(0, sys.argv[2])  # the code tree this worker measures, before generator loads
+else:
+    sys.path.insert(0, str(REPO))
 
 from generator.config import from_dict  # noqa: E402
 from generator.scene.spec import view_stem  # noqa: E402
@@ -154,12 +176,16 @@ def real_render_layers(w: int = 640, h: int = 480, cache: Path = CACHE) -> Path:
     return exr
 
 
-def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str]:
-    """A raw-layer shard data set of `samples` samples at 640x480. The layers are one real Blender
-    render of the demo scene (hand gripping a can: object, skin, forearm and background stages all
-    run; `real_render_layers`), the annotations stick-hand ones (the loader's cost does not depend on
-    them). Falls back to the stick hands' own layers (no object) if the render fails."""
-    from generator.dataset.codec import encode_npz
+def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str, int]:
+    """A raw-layer shard data set of `samples` samples at 640x480, each stored as a build stores
+    it (`encode_raw_sample`: the on-disk dtypes and layout of this process's `generator`). The
+    layers are one real Blender render of the demo scene (hand gripping a can: object, skin,
+    forearm and background stages all run; `real_render_layers`), the annotations stick-hand ones
+    (the loader's cost does not depend on them). Falls back to the stick hands' own layers (no
+    object) if the render fails. Returns (root, where the layers came from, the bytes of the first
+    sample's layer entries: layers.npz + color_layers.npz)."""
+    from generator.dataset.annotation import Annotation
+    from generator.dataset.codec import decode_annotation, encode_raw_sample
     from generator.dataset.layers import validate_layers
     from generator.dataset.shards import RAW_DIR, ShardWriter, write_manifest
     from generator.render.exr import read_layers
@@ -173,16 +199,146 @@ def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str]:
         source = "layers of a real render (both cameras)"
     except Exception as err:  # noqa: BLE001 - report and fall back
         print(f"no real render layers ({err}); using stick-hand layers", flush=True)
+    raw_bytes = 0
     with ShardWriter(root / RAW_DIR, "shard-000000") as writer:
         for i in range(samples):
-            sample = make_sample(i, 0, 640, 480, raw=True)
+            sample = make_sample(i, 0, 640, 480, raw=True)  # already a build's sample: stick layers
             if layers is not None:  # the stick sample's annotation, the real render's layers
-                for entry, value in (("layers.npz", layers), ("color_layers.npz", color_layers)):
-                    sample[entry] = encode_npz(dict(value), f"{sample['__key__']}.{entry}")
+                key = sample["__key__"]
+                annotation = Annotation.from_dict(decode_annotation(sample["json"], key))
+                sample = encode_raw_sample(key, layers, annotation, color_layers)
+            if i == 0:  # every entry but the annotation: what the layers cost on disk
+                raw_bytes = sum(len(v) for k, v in sample.items() if k not in ("__key__", "json"))
             writer.write(sample)
     write_manifest(root, {"generator": "bench_train", "samples": samples, "width": 640, "height": 480}, 0,
                    {"complete": True})  # fmt: skip
-    return root, source
+    return root, source, raw_bytes
+
+
+def composite_dataset(raw: Path, bank_dirs: dict):
+    """The HALNet training set that composites `raw`'s layers on the fly with the bank in
+    `bank_dirs` (data.textures / skins / backgrounds), as a training run configures it; imported
+    from this process's tree (a `--loader-worker`'s)."""
+    from generator.config import from_dict
+    from training.config import HALNetConfig
+    from training.data.datasets import FrameDataset
+
+    cfg = from_dict(HALNetConfig, {"data": {"train": [str(raw)], "composite": True, **bank_dirs}})
+    return FrameDataset(cfg.data.train, "halnet", cfg, train=True)
+
+
+def loader_worker(tree: str, bank_dirs: dict, warmup: int, raw_samples: int, threads: int) -> None:
+    """`--against`'s worker for the code tree `tree`: writes its raw shard with the tree's own codec,
+    builds the compositing loader with the bank in `bank_dirs` (`asset_bank_folders`, given by the
+    main process: the same asset files for both trees, whose manifest is not in an exported tree),
+    warms it up (`warmup` samples), prints `ready BYTES SOURCE` (BYTES: the first sample's layer
+    entries on disk), then serves lines `N` on stdin: times the next N samples and prints their
+    seconds as one line of N floats."""
+    import generator
+    import training
+
+    for module in (generator, training):  # sys.path[0] is `tree` (set before any import)
+        if not Path(module.__file__).resolve().is_relative_to(Path(tree).resolve()):
+            raise SystemExit(f"worker for {tree} imported {module.__name__} from {module.__file__}")
+    torch.set_num_threads(threads)
+    with tempfile.TemporaryDirectory() as tmp:
+        raw, source, raw_bytes = write_raw_dataset(Path(tmp) / "raw", raw_samples)
+        ds = composite_dataset(raw, bank_dirs)
+        i = 0  # both trees prepare the same samples (seeded per index), in the same order
+        for _ in range(warmup):
+            ds[i % len(ds)]
+            i += 1
+        print(f"ready {raw_bytes} {source}", flush=True)
+        for line in sys.stdin:
+            times = []
+            for _ in range(int(line)):
+                t = time.perf_counter()
+                ds[i % len(ds)]
+                times.append(time.perf_counter() - t)
+                i += 1
+            print(" ".join(f"{x:.6f}" for x in times), flush=True)
+
+
+def _reply(name: str, proc: subprocess.Popen, ready: bool = False) -> list:
+    """The next protocol line of worker `name`: `ready BYTES SOURCE` split in three, or the floats
+    of a timing line; other lines (what the tree's code prints, e.g. while it builds assets) are
+    passed on."""
+    for line in proc.stdout:
+        parts = line.split()
+        if ready and parts[:1] == ["ready"]:
+            return line.strip().split(maxsplit=2)
+        if not ready and parts:
+            try:
+                return [float(x) for x in parts]
+            except ValueError:
+                pass
+        print(f"[{name}] {line}", end="", flush=True)
+    raise SystemExit(f"the loader worker for {name} failed (exit {proc.wait()})")
+
+
+def loader_stats(per: list[float]) -> dict:
+    """per: seconds of each sample -> samples/s and the median / p10 / p90 in ms."""
+    q = statistics.quantiles(per, n=10)
+    ms = {"median": 1000 * statistics.median(per), "p10": 1000 * q[0], "p90": 1000 * q[-1]}
+    return {"rate": len(per) / sum(per), **ms}
+
+
+def against(rev: str, a: argparse.Namespace) -> None:
+    """The compositing loader of this tree against git revision `rev`'s: one worker per tree,
+    4 rounds of 16 samples each (`--quick`: 3 of 8), taking turns; which goes first alternates
+    from round to round, so that neither always follows the other's cache-warming or load."""
+    from revisions import export
+
+    rounds, n = (3, 8) if a.quick else (4, 16)
+    try:  # once, here: the workers find it cached rather than both rendering it
+        real_render_layers(640, 480)
+    except Exception as err:  # noqa: BLE001 - the workers fall back to stick-hand layers
+        print(f"no real render ({err}); the workers use stick-hand layers", flush=True)
+    bank = json.dumps(asset_bank_folders())  # builds what is missing once, before the workers start
+    with tempfile.TemporaryDirectory() as tmp:
+        rev_tree = export(rev, Path(tmp) / "rev", ("generator", "handmodel", "training"))
+        trees = {"this": str(REPO), "rev": str(rev_tree)}
+        cwd = Path(tmp) / "cwd"  # neither tree's folder, so that nothing is imported from the cwd
+        cwd.mkdir()
+        args = ["--composite-warmup", str(a.composite_warmup), "--raw-samples", str(a.raw_samples),
+                "--threads", str(a.threads), "--bank", bank]  # fmt: skip
+        procs = {
+            name: subprocess.Popen(
+                [sys.executable, __file__, "--loader-worker", tree, *args],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
+                cwd=cwd,
+            )
+            for name, tree in trees.items()
+        }
+        try:
+            info = {name: _reply(name, p, ready=True) for name, p in procs.items()}
+            per: dict = {name: [] for name in procs}
+            for r in range(rounds):
+                for name in list(procs)[:: 1 if r % 2 == 0 else -1]:
+                    procs[name].stdin.write(f"{n}\n")
+                    procs[name].stdin.flush()
+                    per[name] += _reply(name, procs[name])
+        finally:
+            for p in procs.values():
+                p.stdin.close()
+                p.wait()
+    stats = {name: loader_stats(v) for name, v in per.items()}
+    this, base = stats["this"], stats["rev"]
+    print(f"halnet compositing on the fly, 640x480, catalogue bank, one worker per tree, {rounds} "
+          f"interleaved rounds of {n} samples after {a.composite_warmup} warm-up, load average "
+          f"{os.getloadavg()}:")  # fmt: skip
+    for name, label in (("this", "this tree"), ("rev", rev)):
+        s, (_, nbytes, source) = stats[name], info[name]
+        print(f"  {label}: {s['rate']:.2f} samples/s; per sample median {s['median']:.0f} ms, p10 "
+              f"{s['p10']:.0f}, p90 {s['p90']:.0f}; raw layers {int(nbytes) / 2**20:.2f} MiB per "
+              f"sample ({source})")  # fmt: skip
+    print(f"  this tree / {rev}: median per sample {this['median'] / base['median']:.2f}x, samples/s "
+          f"{this['rate'] / base['rate']:.2f}x")  # fmt: skip
+    for name, s in stats.items():
+        figure(f"halnet_composite_loader_ms_per_sample_median_{name}", s["median"], "ms")
+    figure("halnet_composite_loader_speedup_against_rev", base["median"] / this["median"], "x")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -195,11 +351,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--composite-samples", type=int, default=256, help="timed on-the-fly composites")
     p.add_argument("--composite-warmup", type=int, default=16, help="untimed composites first")
     p.add_argument("--raw-samples", type=int, default=16, help="raw-layer samples in the shard")
+    p.add_argument("--against", metavar="REV", help="only the compositing loader, this tree vs git REV")
+    p.add_argument("--loader-worker", metavar="TREE", help=argparse.SUPPRESS)  # --against's workers
+    p.add_argument("--bank", type=json.loads, help=argparse.SUPPRESS)  # their bank folders (JSON)
     a = p.parse_args(argv)
     if a.quick:
         a.repeats = min(a.repeats, 5)
         a.composite_samples = min(a.composite_samples, 64)
         a.composite_warmup = min(a.composite_warmup, 8)
+    if a.loader_worker:
+        loader_worker(a.loader_worker, a.bank, a.composite_warmup, a.raw_samples, a.threads)
+        return 0
+    if a.against:
+        against(a.against, a)
+        return 0
     torch.set_num_threads(a.threads)
     torch.manual_seed(0)
     print(
@@ -237,10 +402,9 @@ def main(argv: list[str] | None = None) -> int:
             figure(f"{task}_loader_over_train", rates[task, "loader"] / rates[task, "train"], "x")
         # render once, composite many: raw layers through generator.compositing.compositor in the
         # loader, with the production bank (the asset catalogue's textures, skins and backgrounds)
-        raw, layers_from = write_raw_dataset(Path(tmp) / "raw", a.raw_samples)
+        raw, layers_from, raw_bytes = write_raw_dataset(Path(tmp) / "raw", a.raw_samples)
         bank_dirs = asset_bank_folders()
-        cfg = from_dict(HALNetConfig, {"data": {"train": [str(raw)], "composite": True, **bank_dirs}})
-        cds = FrameDataset(cfg.data.train, "halnet", cfg, train=True)
+        cds = composite_dataset(raw, bank_dirs)
         from generator.compositing.bank import AugmentationBank
 
         bank = AugmentationBank.from_folders(**bank_dirs)  # what the loader's hook draws from
@@ -249,7 +413,8 @@ def main(argv: list[str] | None = None) -> int:
         rates["composite"] = len(per) / sum(per)
         q = statistics.quantiles(per, n=10)
         print(
-            f"halnet compositing on the fly ({layers_from}, 640x480, real asset bank: {sizes}), one worker, "
+            f"halnet compositing on the fly ({layers_from}, {raw_bytes / 2**20:.2f} MiB per raw sample, "
+            f"640x480, real asset bank: {sizes}), one worker, "
             f"{len(per)} samples after {a.composite_warmup} warm-up: {rates['composite']:.2f} samples/s; "
             f"per sample median {1000 * statistics.median(per):.0f} ms, p10 {1000 * q[0]:.0f}, "
             f"p90 {1000 * q[-1]:.0f}, min {1000 * min(per):.0f}, max {1000 * max(per):.0f} ms",
