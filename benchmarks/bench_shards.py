@@ -36,7 +36,7 @@ import numpy as np  # noqa: E402
 from generator.dataset import codec  # noqa: E402
 from generator.dataset import shards as sh  # noqa: E402
 from generator.pipeline.validate import validate  # noqa: E402
-from tests.fixtures.synthetic_dataset import draw_images, sample_annotation  # noqa: E402
+from tests.fixtures.synthetic_dataset import labelled_drawing, sample_annotation  # noqa: E402
 
 cv2.setNumThreads(1)
 
@@ -48,7 +48,7 @@ def make_samples(n: int, width: int, height: int, seed: int = 0):
         key = codec.make_key(f"scene{i // 10:04d}", "head_centre", i % 10)
         ann = sample_annotation(rng, key, "head_centre", width=width, height=height, sex="female",
                                 with_object=i % 2 == 1, seed=i)  # fmt: skip
-        images = draw_images(ann, rng)
+        ann, images = labelled_drawing(ann, rng)  # validate (timed below) checks labels against pixels
         for name in ("color", "color_on_depth"):
             noisy = images[name].astype(np.float32) + rng.normal(0, 4, images[name].shape)
             images[name] = np.clip(noisy, 0, 255).astype(np.uint8)
