@@ -63,7 +63,9 @@ def _entry_bytes(view: memoryview, info: zipfile.ZipInfo) -> bytes:
         body = bytes(raw)
     elif info.compress_type == zipfile.ZIP_DEFLATED:
         try:
-            body = zlib_ng.decompress(raw, _RAW_DEFLATE, info.file_size)
+            # the output buffer at the size the directory claims, but never beyond what deflate can
+            # expand to (1032:1), so that a lying directory cannot make it allocate without bound
+            body = zlib_ng.decompress(raw, _RAW_DEFLATE, min(info.file_size, 1032 * len(raw) + 1024))
         except zlib_ng.error as err:
             raise NpzError(f"{info.filename}: {err}") from None
     else:

@@ -1,6 +1,7 @@
 """The raw layers' `.npz` reader (zlib-ng's inflate) against numpy's own `np.load`."""
 
 import io
+import tracemalloc
 import zipfile
 
 import numpy as np
@@ -71,3 +72,19 @@ def test_pickled_objects_are_refused():
     np.savez(buf, obj=np.array([{"x": 1}], dtype=object))
     with pytest.raises(NpzError, match="obj.npy.*objects"):
         read_npz(buf.getvalue())
+
+
+def test_a_directory_that_lies_about_the_size_is_refused_without_allocating_it():
+    data = bytearray(encode_npz({"a": np.arange(1000.0)}))
+    info = zipfile.ZipFile(io.BytesIO(bytes(data))).getinfo("a.npy")
+    directory = data.rindex(b"PK\x01\x02")  # the central directory's entry for a.npy
+    data[directory + 24 : directory + 28] = (2**32 - 2).to_bytes(4, "little")  # uncompressed size
+    assert info.file_size < 2**20
+    tracemalloc.start()
+    try:
+        with pytest.raises(NpzError, match="a.npy"):
+            read_npz(bytes(data))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 2**26, f"{peak} bytes allocated for a {info.compress_size}-byte entry"
