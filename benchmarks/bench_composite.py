@@ -9,8 +9,9 @@ Two figures, both printed by a plain run, with the targets (>= 200/s at 320x240,
   too and the depth camera's view as a geometry view, as builds do), rendered once into
   ~/.cache/synthhands/bench_composite; the bank of the whole asset
   catalogue (`synthhands assets build`: 155 textures, 12 skins, 20 backgrounds), as
-  `runner.make_bank` makes it; each sample validates both views afresh (so the per-render caches
-  on `Layers` start empty and are charged to its one composite), composites with the rendered
+  `runner.make_bank` makes it; each sample validates both views afresh as the build's reader
+  does (a windowed render inside its window, `framed_layers`; the per-render caches on `Layers`
+  start empty and are charged to its one composite), composites with the rendered
   colour view and reads the labels off the final pixels (`with_pixel_labels`). Every sample
   draws its own seed, so it meets a new texture and background almost every time. Not counted,
   printed apart: EXR decoding and PNG encoding (the render reader's and the shard writer's), the
@@ -128,12 +129,38 @@ class ProductionRender:
         self.raw = read_layers(depth_exr)
         self.raw_color = read_layers(color_exr)
         self.read_s = (time.perf_counter() - t0) / 2
+        self.views = [self._per_render(p, L) for p, L in ((depth_exr, self.raw), (color_exr, self.raw_color))]
         spec = load_spec(depth_exr.parents[2] / "spec.json")
         cam = spec.cameras[0]
         self.rig = camera_rig(spec, cam)
         self.base = sample_annotation(
             spec, 0, cam.name, validate_layers(self.raw), key="bench", seed=0, sex="male"
         )
+
+    @staticmethod
+    def _per_render(path: Path, full: dict):
+        """What a build's worker does per render once the EXR is decoded and its window put into
+        the frame (that is the reader's, timed apart as `read`): validating the layers, as the
+        reader of the tree does it. This tree's `read_layers` checks a windowed render in its
+        window (`framed_layers`); a tree before that checked the whole frame. Returns a function
+        giving a new `Layers` (empty per-render caches) each call."""
+        from generator.dataset import layers as lay
+
+        if not hasattr(lay, "framed_layers"):
+            return lambda: validate_layers(dict(full))
+        import OpenEXR
+
+        note = OpenEXR.File(str(path)).parts[0].header.get("Note", "")
+        if not note.startswith(lay.WINDOW_NOTE):
+            return lambda: validate_layers(dict(full))
+        (x0, y0, x1, y1), _, _ = lay.parse_window_note(note, str(path))
+        cut = {k: np.ascontiguousarray(v[y0:y1, x0:x1]) for k, v in full.items()}  # read_layers' window
+
+        def check_window():
+            validate_layers(cut)
+            return lay.Layers(full)
+
+        return check_window
 
     def sample(self, seed: int, bank: AugmentationBank, config=None, timings: dict | None = None) -> dict:
         """What `runner.scene_samples` does per render with composites_per_render = 1: validate
@@ -143,8 +170,7 @@ class ProductionRender:
         from generator.pipeline.annotate import with_pixel_labels
 
         t0 = time.perf_counter()
-        layers = validate_layers(dict(self.raw))  # a new `Layers`: its per-render caches start empty
-        color_layers = validate_layers(dict(self.raw_color))
+        layers, color_layers = (view() for view in self.views)  # new `Layers`: per-render caches empty
         render_hand = layers["mask_hand"] & (layers["depth"] > 0)
         t1 = time.perf_counter()
         out = composite(

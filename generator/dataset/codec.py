@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
-from generator.dataset.layers import LayerError, validate_layers
+from generator.dataset.layers import LayerError, framed_layers, validate_layers
 from generator.dataset.npz import NpzError, read_npz
 
 if TYPE_CHECKING:  # the annotation module builds on this one
@@ -333,32 +333,19 @@ def decode_raw_color_layers(sample: dict) -> dict[str, np.ndarray] | None:
 
 
 def _decode_layers(sample: dict, entry: str) -> dict[str, np.ndarray]:
-    """A raw layers entry -> full-frame layers (new, writable arrays; float16 back to float32)."""
+    """A raw layers entry -> full-frame layers (new, writable arrays; float16 back to float32);
+    validated `Layers` when the entry holds a `RAW_WINDOW` (checked on the box alone)."""
     where = f"{sample.get('__key__', '?')}.{entry}"
     stored = decode_npz(sample[entry], where)
     window = stored.pop(RAW_WINDOW, None)
-    out = {}
-    for name, a in stored.items():
-        dtype = np.float32 if a.dtype == np.float16 else a.dtype
-        if window is None:
-            out[name] = a.astype(dtype)  # a copy: the decoded bytes are read-only
-            continue
-        y0, x0, h, w = _window(window, a, f"{where}: {name}")
-        full = np.zeros((h, w) + a.shape[2:], dtype)
-        full[y0 : y0 + a.shape[0], x0 : x0 + a.shape[1]] = a
-        out[name] = full
-    return out
-
-
-def _window(window: np.ndarray, a: np.ndarray, where: str) -> tuple[int, int, int, int]:
-    """(y0, x0, height, width) of a stored `RAW_WINDOW`, checked against the cut layer `a`."""
+    if window is None:  # written before the window: full frames, checked by the caller
+        return {k: a.astype(np.float32 if a.dtype == np.float16 else a.dtype) for k, a in stored.items()}
     if window.shape != (4,) or window.dtype.kind not in "iu":
         raise SampleError(f"{where}: {RAW_WINDOW} is {window.dtype} {window.shape}, not 4 integers")
-    y0, x0, h, w = (int(v) for v in window)
-    if a.ndim < 2 or min(y0, x0) < 0 or y0 + a.shape[0] > h or x0 + a.shape[1] > w:
-        raise SampleError(f"{where}: a {a.shape[:2]} layer at row {y0}, column {x0} does not fit "
-                          f"the {w}x{h} frame of {RAW_WINDOW}")  # fmt: skip
-    return y0, x0, h, w
+    try:
+        return framed_layers(stored, *(int(v) for v in window), where=f"{RAW_WINDOW} {window.tolist()}")
+    except LayerError as err:
+        raise SampleError(f"{where}: {err}") from None
 
 
 def decode_any(sample: dict, images=None) -> tuple[dict[str, np.ndarray], dict]:

@@ -177,6 +177,38 @@ def validate_layers(layers: dict) -> Layers:
     return Layers(out)
 
 
+def framed_layers(cut: dict, y0: int, x0: int, height: int, width: int, where: str = "layers") -> Layers:
+    """Validated full-frame layers of a render that covers only a box of its frame: `cut` holds
+    its layers in the box at row y0, column x0 of a height x width frame, and every layer is
+    empty (0, False) outside it (what a cropped render is, `WINDOW_NOTE`, and what a raw sample
+    stores, `codec.RAW_WINDOW`). The checks of `validate_layers` run on the box alone (the empty
+    frame passes each of them), so they cost what the box costs; then the box is put into the
+    frame. LayerError names `where` and the layer."""
+    cut = dict(cut)
+    try:
+        box = np.shape(cut["depth"])[:2] if "depth" in cut else (0, 0)
+        if len(box) != 2 or min(y0, x0) < 0 or y0 + box[0] > height or x0 + box[1] > width:
+            raise LayerError(f"a {box} box at row {y0}, column {x0} does not fit the {width}x{height} frame")
+        if min(box) < 2:  # too small for validate_layers alone: checked in the frame
+            return validate_layers(_into_frame(cut, y0, x0, height, width))
+        checked = validate_layers(cut)
+    except LayerError as err:
+        raise LayerError(f"{where}: {err}") from None
+    return Layers(_into_frame(checked, y0, x0, height, width))
+
+
+def _into_frame(cut: dict, y0: int, x0: int, height: int, width: int) -> dict[str, np.ndarray]:
+    """Every (h, w, ...) array of `cut` put at (y0, x0) of a new zero (height, width, ...) array;
+    float16 becomes float32, the layer contract's type."""
+    out = {}
+    for name, a in cut.items():
+        a = np.asarray(a)
+        full = np.zeros((height, width) + a.shape[2:], np.float32 if a.dtype == np.float16 else a.dtype)
+        full[y0 : y0 + a.shape[0], x0 : x0 + a.shape[1]] = a
+        out[name] = full
+    return out
+
+
 def _checked_layer(name: str, arr: np.ndarray, shape: tuple[int, ...], kind: str) -> np.ndarray:
     """One layer of `validate_layers` (its shape and dtype checked, LayerError naming it) as the
     compositor takes it: bool masks, uint8 parts, C-contiguous float32 (not yet checked for NaN)."""

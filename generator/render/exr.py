@@ -21,6 +21,7 @@ from generator.dataset.layers import (
     RGB_LAYERS,
     WINDOW_NOTE,
     LayerError,
+    framed_layers,
     parse_window_note,
 )
 
@@ -59,19 +60,6 @@ def _window(ch: dict[str, np.ndarray], note: str, path: Path) -> tuple:
     return window
 
 
-def _into_frame(layers: dict[str, np.ndarray], window: tuple) -> dict[str, np.ndarray]:
-    """The layers of a windowed render (`layers.WINDOW_NOTE`) put into the full frame: 0 (no
-    geometry, no light, no coverage, no mask) outside the window, which is what every layer of a
-    full-frame render holds there."""
-    (x0, y0, x1, y1), w, h = window
-    out = {}
-    for name, a in layers.items():
-        full = np.zeros((h, w) + a.shape[2:], a.dtype)
-        full[y0:y1, x0:x1] = a
-        out[name] = full
-    return out
-
-
 def _get(ch: dict, path: Path, name: str) -> np.ndarray:
     for key in (name, f"{name}.V"):
         if key in ch:
@@ -88,12 +76,17 @@ def _get(ch: dict, path: Path, name: str) -> np.ndarray:
 def read_layers(path: str | Path) -> dict[str, np.ndarray]:
     """The layers of one (frame, camera) EXR as float32/bool arrays (keys: `LAYER_NAMES`).
 
-    A windowed render is converted inside its window and padded last: every conversion maps the
-    empty film's zeros to zeros, so the result is the same and the work shrinks with the window."""
+    A windowed render is converted inside its window, validated there and put into its frame
+    last (`layers.framed_layers`, which returns validated `Layers`; LayerError names the file):
+    every conversion maps the empty film's zeros to zeros, so the result is the same and the work
+    shrinks with the window. A full-frame render comes back unvalidated, as a plain dict."""
     path = Path(path)
     ch, window = _channels(path)
     out = _layers(ch, path)
-    return _into_frame(out, window) if window is not None else out
+    if window is None:
+        return out
+    (x0, y0, _, _), width, height = window
+    return framed_layers(out, y0, x0, height, width, where=str(path))
 
 
 def _layers(ch: dict[str, np.ndarray], path: Path) -> dict[str, np.ndarray]:
