@@ -56,7 +56,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--worker":
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
-from revisions import export  # noqa: E402
+from revisions import export, require_tree  # noqa: E402
 
 try:  # this tree's layout
     from generator.compositing.bank import AugmentationBank
@@ -279,8 +279,7 @@ def worker(tree: str, mode: str) -> None:
     `production`: one composite per real render from the catalogue bank (`ProductionRender`)."""
     import generator
 
-    if not Path(generator.__file__).resolve().is_relative_to(Path(tree).resolve()):
-        raise SystemExit(f"worker for {tree} imported generator from {generator.__file__}")
+    require_tree(tree, generator)
     cv2.setNumThreads(1)
     with tempfile.TemporaryDirectory() as tmp:
         if mode == "production":

@@ -29,9 +29,13 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the test fixture's samples
+sys.path.insert(1, str(Path(__file__).resolve().parent))  # revisions, bench_composite
+if __name__ == "__main__" and len(sys.argv) == 3 and sys.argv[1] == "--raw-worker":
+    sys.path.insert(0, sys.argv[2])  # the code tree this worker measures, before generator loads
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
+from revisions import export, require_tree  # noqa: E402
 
 from generator.dataset import codec  # noqa: E402
 from generator.dataset import shards as sh  # noqa: E402
@@ -116,15 +120,11 @@ def png_levels(n: int, width: int, height: int, levels=(1, 3, 6)) -> None:
 def raw_worker(tree: str) -> None:
     """Serve `N` lines on stdin: N encode + decode rounds of the real render's raw sample with the
     codec of the code tree `tree`; print "encode_s decode_s bytes" (best round)."""
-    sys.path.insert(0, tree)
-    for name in [m for m in sys.modules if m == "generator" or m.startswith("generator.")]:
-        del sys.modules[name]  # this tree's modules, imported above: take the tree's own
     import generator
     from generator.dataset import codec as c
     from generator.dataset.annotation import Annotation
 
-    if not Path(generator.__file__).resolve().is_relative_to(Path(tree).resolve()):
-        raise SystemExit(f"worker for {tree} imported generator from {generator.__file__}")
+    require_tree(tree, generator)  # sys.path[0] is `tree` (set before any import)
     from generator.compositing import _heap
     from generator.dataset.layers import validate_layers
     from generator.render.exr import read_layers
@@ -149,7 +149,6 @@ def raw_worker(tree: str) -> None:
 
 
 def _raw_fixture() -> tuple[Path, Path]:
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bench_composite import real_render
 
     return real_render(640, 480)
@@ -167,8 +166,6 @@ def _stick_annotation_json(key: str) -> bytes:
 
 def raw_layers(rounds: int, per_round: int, against: str | None) -> None:
     """Encode and decode ms and bytes of the real render's raw sample, this tree (and `against`)."""
-    from revisions import export
-
     _raw_fixture()  # rendered once, before the workers time anything
     root = str(Path(__file__).resolve().parent.parent)
     with tempfile.TemporaryDirectory() as tmp:

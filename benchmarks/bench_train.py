@@ -44,6 +44,8 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--loader-wor
 else:
     sys.path.insert(0, str(REPO))
 
+from revisions import export, require_tree  # noqa: E402
+
 from generator.config import from_dict  # noqa: E402
 from generator.scene.spec import view_stem  # noqa: E402
 from training import train_halnet, train_jornet  # noqa: E402
@@ -237,9 +239,7 @@ def loader_worker(tree: str, bank_dirs: dict, warmup: int, raw_samples: int, thr
     import generator
     import training
 
-    for module in (generator, training):  # sys.path[0] is `tree` (set before any import)
-        if not Path(module.__file__).resolve().is_relative_to(Path(tree).resolve()):
-            raise SystemExit(f"worker for {tree} imported {module.__name__} from {module.__file__}")
+    require_tree(tree, generator, training)  # sys.path[0] is `tree` (set before any import)
     torch.set_num_threads(threads)
     with tempfile.TemporaryDirectory() as tmp:
         raw, source, raw_bytes = write_raw_dataset(Path(tmp) / "raw", raw_samples)
@@ -287,8 +287,6 @@ def against(rev: str, a: argparse.Namespace) -> None:
     """The compositing loader of this tree against git revision `rev`'s: one worker per tree,
     4 rounds of 16 samples each (`--quick`: 3 of 8), taking turns; which goes first alternates
     from round to round, so that neither always follows the other's cache-warming or load."""
-    from revisions import export
-
     rounds, n = (3, 8) if a.quick else (4, 16)
     try:  # once, here: the workers find it cached rather than both rendering it
         real_render_layers(640, 480)

@@ -14,3 +14,11 @@ def export(rev: str, dest: Path, paths: tuple[str, ...] = ()) -> Path:
     archive = subprocess.run(["git", "archive", rev, *paths], cwd=REPO, capture_output=True, check=True)
     subprocess.run(["tar", "-x", "-C", str(dest)], input=archive.stdout, check=True)
     return dest
+
+
+def require_tree(tree: str, *modules) -> None:
+    """Exit unless every module (a package object) was imported from the code tree `tree`: a
+    `--against` worker must measure the revision it was started for, not this checkout."""
+    for module in modules:
+        if not Path(module.__file__).resolve().is_relative_to(Path(tree).resolve()):
+            raise SystemExit(f"worker for {tree} imported {module.__name__} from {module.__file__}")

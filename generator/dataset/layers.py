@@ -184,7 +184,6 @@ def framed_layers(cut: dict, y0: int, x0: int, height: int, width: int, where: s
     stores, `codec.RAW_WINDOW`). The checks of `validate_layers` run on the box alone (the empty
     frame passes each of them), so they cost what the box costs; then the box is put into the
     frame. LayerError names `where` and the layer."""
-    cut = dict(cut)
     try:
         box = np.shape(cut["depth"])[:2] if "depth" in cut else (0, 0)
         if len(box) != 2 or min(y0, x0) < 0 or y0 + box[0] > height or x0 + box[1] > width:
