@@ -54,6 +54,7 @@ from generator.dataset.layers import (
     validate_layers,
 )
 from generator.dataset.seeds import CompositeStage, composite_streams
+from generator.sensor._arrays import mask_box
 from generator.sensor.color import (
     ColorCameraConfig,
     add_noise,
@@ -147,14 +148,6 @@ def hue_matrix(deg: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)
     k = np.array([[0, -1, 1], [1, 0, -1], [-1, 1, 0]], np.float64) / math.sqrt(3)
     return (c * np.eye(3) + (1 - c) / 3 * np.ones((3, 3)) + s * k).astype(np.float32)
-
-
-def _bbox(mask: np.ndarray) -> tuple[slice, slice] | None:
-    rows = np.flatnonzero(mask.any(axis=1))
-    if rows.size == 0:
-        return None
-    cols = np.flatnonzero(mask.any(axis=0))
-    return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
 
 
 def sample_texture(
@@ -285,7 +278,7 @@ def _object_params(rng, bank, cfg: ObjectTextureConfig) -> dict | None:
 
 def _retexture_object(L, color, lum, p: dict | None, bank, rendered) -> None:
     """Object pixels take bank texture p["texture"] through their UVs (in place)."""
-    region = None if p is None else _bbox(L["mask_object"])
+    region = None if p is None else mask_box(L["mask_object"])
     if region is None:
         return
     tex, coverage = _lookup(
@@ -315,7 +308,7 @@ def _swap_skin(L, color, lum, p: dict | None, bank, rendered, arm_ratio=None):
     then does not measure it again)."""
     if p is None:
         return None
-    hand, arm = _bbox(L["mask_hand"]), _bbox(L["mask_forearm"])
+    hand, arm = mask_box(L["mask_hand"]), mask_box(L["mask_forearm"])
     tex = coverage = None
     if hand is not None:
         tex, coverage = _lookup(L, hand, bank.skin(p["skin"]), tile=False)
@@ -398,7 +391,7 @@ def _render_hand(L: dict):
     if cache is not None and "hand" in cache:
         return cache["hand"]
     hand = L["mask_hand"] & (L["depth"] > 0)
-    out = (hand, _bbox(hand))
+    out = (hand, mask_box(hand))
     if cache is not None:
         cache["hand"] = out
     return out
@@ -505,7 +498,7 @@ def _render_box(L: dict, fg0: np.ndarray) -> tuple[slice, slice] | None:
     cache = getattr(L, "cache", None)
     if cache is not None and "fg_box" in cache:
         return cache["fg_box"]
-    box = _bbox(fg0)
+    box = mask_box(fg0)
     if cache is not None:
         cache["fg_box"] = box
     return box
@@ -673,7 +666,7 @@ def composite(
     clock.lap("background")
 
     # appearance work is confined to the rendered pixels' box (all of it without a background)
-    box = (slice(None), slice(None)) if bg is None else _bbox(rendered)
+    box = (slice(None), slice(None)) if bg is None else mask_box(rendered)
     lum = np.zeros((h, w), np.float32)
     part = np.zeros((h, w), np.uint8)
     fg = None
@@ -813,7 +806,7 @@ def _color_view_render(Lc: dict, zbg: np.ndarray):
     rb = fg[box0] & ~(zbg[box0] < d)
     rendered[box0] = rb
     np.copyto(zbg[box0], d, where=rb)
-    box = _bbox(rb)
+    box = mask_box(rb)
     if box is None:
         return rendered, zbg, None
     rows, cols = box

@@ -28,7 +28,7 @@ from scipy.special import ndtri
 from generator.dataset import _switch
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig, pixel_rays
 from generator.dataset.colorspace import gain_table, linear_to_srgb, srgb_to_linear
-from generator.sensor._arrays import nonzero2d
+from generator.sensor._arrays import mask_box, nonzero2d
 from generator.sensor._random import counter_bytes, draw_key
 
 
@@ -264,15 +264,6 @@ def _splat(depth_m, rig: Rig, guarded: Intrinsics, g: int, return_forward: bool)
     return zbuf, forward
 
 
-def _bbox(mask: np.ndarray) -> tuple[slice, slice] | None:
-    """Bounding box of a bool mask, or None when it is empty (two reductions, no index arrays)."""
-    rows = np.flatnonzero(mask.any(axis=1))
-    if rows.size == 0:
-        return None
-    cols = np.flatnonzero(mask.any(axis=0))
-    return slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1)
-
-
 def _fill_holes_far(zc: np.ndarray, hole: np.ndarray, rig: Rig, box=None):
     """Depth for colour pixels the depth view never saw: the nearest known depth on the row, taken
     from the side where the uncovered (far) surface lies, else 1 m.
@@ -283,7 +274,7 @@ def _fill_holes_far(zc: np.ndarray, hole: np.ndarray, rig: Rig, box=None):
     side). Returns (filled depth, (rows, cols, far-side and near-side known cols) of the holes; a
     side is -1 where the row has no known pixel there).
     """
-    box = box or _bbox(hole)
+    box = box or mask_box(hole)
     if box is None:
         empty = np.zeros(0, np.intp)
         return zc, (empty, empty, empty, empty)
@@ -444,7 +435,7 @@ def color_camera_view(
     """
     zc = color_view_depth(depth_m, rig)
     hole = np.isinf(zc)
-    box = _bbox(hole)
+    box = mask_box(hole)
     zfill, (hv, hu, far, near) = _fill_holes_far(zc, hole, rig, box) if box is not None else (zc, (None,) * 4)
     mx, my, Z = _map_between(rig.color, rig.depth, zfill, rig, inverse=True, with_z=True)
     if background is None:
@@ -468,7 +459,7 @@ def color_camera_view(
         far_fg = np.zeros(hv.size, bool)
         far_fg[far >= 0] = is_fg[hv[far >= 0], far[far >= 0]]
         is_fg[hv, hu] = far_fg & (traced[hv, hu] > 0)
-    cbox = _bbox(is_fg)
+    cbox = mask_box(is_fg)
     if cbox is not None:
         m = is_fg[cbox]
         f = cv2.remap(fg, bx[cbox], by[cbox], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)

@@ -27,7 +27,7 @@ import numpy as np
 
 from generator.dataset import _switch
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, pixel_rays
-from generator.sensor._arrays import nonzero2d
+from generator.sensor._arrays import mask_box, nonzero2d
 from generator.sensor._random import (
     _QUANTILES,
     counter_draws,
@@ -301,19 +301,6 @@ def _unit_rays(intr: Intrinsics, box=None) -> tuple[np.ndarray, np.ndarray, np.n
     return rays if box is None else tuple(r[box] for r in rays)
 
 
-def _box(mask: np.ndarray, margin: int) -> tuple[slice, slice] | None:
-    """Bounding box of `mask` grown by `margin` px (clipped), or None for an empty mask."""
-    rows = np.flatnonzero(mask.any(axis=1))
-    if rows.size == 0:
-        return None
-    cols = np.flatnonzero(mask.any(axis=0))
-    h, w = mask.shape
-    return (
-        slice(max(rows[0] - margin, 0), min(rows[-1] + 1 + margin, h)),
-        slice(max(cols[0] - margin, 0), min(cols[-1] + 1 + margin, w)),
-    )
-
-
 def _shadow_rows(
     z: np.ndarray, rendered: np.ndarray | None, intr: Intrinsics, config: SR300Config
 ) -> np.ndarray:
@@ -363,7 +350,7 @@ def simulate_depth(
     z_all = np.array(depth_m, dtype=np.float32, copy=True)
     if not config.enabled:
         return quantize_native(z_all, config), {}
-    box = (slice(None), slice(None)) if noise_mask is None else _box(noise_mask, 2)
+    box = (slice(None), slice(None)) if noise_mask is None else mask_box(noise_mask, 2)
     if box is None:  # nothing rendered: the captured depth as it is
         return quantize_native(z_all, config), dict(shadow_px=0, edge_px=0, dropout_px=0)
     rows, cols = box
@@ -421,7 +408,7 @@ def simulate_depth(
 def _jitter_box(edge: np.ndarray, config: SR300Config, px: float) -> tuple[slice, slice] | None:
     """The edges' box, grown so that every jitter lookup (tails at 4.3 sigma, from the 1-px band)
     stays inside it: edges (and their band) are sparse, so they are indexed inside it only."""
-    return _box(edge, 2 + math.ceil(4.3 * config.lateral_jitter_px * px))
+    return mask_box(edge, 2 + math.ceil(4.3 * config.lateral_jitter_px * px))
 
 
 def _edges(z: np.ndarray, nm, rng, config: SR300Config, px: float) -> int:

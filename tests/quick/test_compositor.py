@@ -338,7 +338,8 @@ def test_colour_view_render_is_confined_to_the_render_box(layers, hide):
     """`_color_view_render` (the render's z-test against the background in the colour view,
     worked inside the render's foreground box) gives what the whole-frame test gives: the render
     where no nearer background surface hides it, its depth there, the background's elsewhere."""
-    from generator.compositing.compositor import _bbox, _color_view_render, _render_foreground
+    from generator.compositing.compositor import _color_view_render, _render_foreground
+    from generator.sensor._arrays import mask_box
 
     L = validate_layers(dict(layers))
     d = L["depth"]
@@ -349,7 +350,7 @@ def test_colour_view_render_is_confined_to_the_render_box(layers, hide):
     ref_zc = np.where(ref_rendered, d, zbg)
     rendered, zc, box = _color_view_render(L, zbg.copy())
     assert np.array_equal(rendered, ref_rendered) and np.array_equal(zc, ref_zc)
-    assert box == _bbox(ref_rendered) and (box is None) == (hide == "all")
+    assert box == mask_box(ref_rendered) and (box is None) == (hide == "all")
 
 
 LIGHT_LAYERS = ("combined", "diffuse_light", "glossy_color", "glossy_light", "emission")

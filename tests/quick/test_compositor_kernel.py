@@ -231,6 +231,32 @@ def test_small_kernels(monkeypatch):
     assert_arrays_equal(*both(monkeypatch, C._masked_channels, img, m, int(np.count_nonzero(m))))
 
 
+def test_mask_box_kernel(monkeypatch):
+    """`mask_box` with the kernel (whole-word rows and byte rows) gives numpy's boxes: masks of
+    widths that are and are not multiples of 8, strided views (copied first), a lone pixel in
+    every corner and on a word's last byte, empty masks and margins that reach past the border."""
+    from generator.sensor._arrays import mask_box
+
+    rng = np.random.default_rng(11)
+    cases = []
+    for h, w in ((120, 160), (7, 13), (1, 8), (33, 64), (2, 1)):
+        cases.append(np.zeros((h, w), bool))
+        for y, x in ((0, 0), (h - 1, w - 1), (0, w - 1), (h - 1, 0), (h // 2, min(7, w - 1))):
+            m = np.zeros((h, w), bool)
+            m[y, x] = True
+            cases.append(m)
+        cases.append(rng.random((h, w)) < 0.01)
+    full = rng.random((130, 180)) < 0.002
+    cases += [full[3:-5, 4:164], full[::2, 1:], full[5:40, 8:72]]  # views, one of whole-word rows
+    found = 0
+    for m in cases:
+        for margin in (0, 2, 500):
+            want, got = both(monkeypatch, mask_box, m, margin)
+            assert got == want, (m.shape, margin)
+            found += want is not None
+    assert found > 60
+
+
 @pytest.mark.parametrize("masked", [False, True])
 def test_depth_edge_kernel(masked):
     """The edge map and the near / far maps against `sr300.depth_edges` (cv2's 3x3 dilate and
