@@ -600,9 +600,13 @@ def ideal_dropout(pbg, graze, lum, rendered, r0, c0, inv_threshold, dark_max, da
 
 
 @nb.njit(cache=True, nogil=True)
-def _rows_and_columns(m, cols):
-    """ORs each row of m (h, n) (uint8 or uint64 words) into `cols` (n,) and returns the first
-    and last row with a set element ((-1, -1): none). Loops of ORs only: they vectorise."""
+def mask_extent(m):
+    """(r0, r1, c0, c1): the rows r0:r1 and columns c0:c1 holding the set pixels of a
+    C-contiguous bool mask, or (-1, -1, -1, -1) when none is set. m: its (h, w) uint8 view, or
+    where the rows are whole words its (h, w / 8) uint64 view (8 pixels an OR; the columns are
+    then the words' bytes, little-endian). Per row an OR into a per-column accumulator and one
+    into the row's flag, loops of ORs only (they vectorise); then the first and last column."""
+    cols = np.zeros(m.shape[1], m.dtype)
     r0, r1 = -1, -1
     for y in range(m.shape[0]):
         for x in range(m.shape[1]):
@@ -614,39 +618,13 @@ def _rows_and_columns(m, cols):
             if r0 < 0:
                 r0 = y
             r1 = y
-    return r0, r1
-
-
-@nb.njit(cache=True, nogil=True)
-def mask_extent(m):
-    """(r0, r1, c0, c1): the rows r0:r1 and columns c0:c1 holding the set pixels of m (h, w)
-    uint8 (a bool mask's view, C-contiguous), or (-1, -1, -1, -1) when none is set."""
-    cols = np.zeros(m.shape[1], np.uint8)
-    r0, r1 = _rows_and_columns(m, cols)
     if r0 < 0:
         return -1, -1, -1, -1
-    c0, c1 = 0, cols.size - 1
-    while not cols[c0]:
+    pixels = cols.view(np.uint8)
+    c0, c1 = 0, pixels.size - 1
+    while not pixels[c0]:
         c0 += 1
-    while not cols[c1]:
-        c1 -= 1
-    return r0, r1 + 1, c0, c1 + 1
-
-
-@nb.njit(cache=True, nogil=True)
-def mask_extent_words(m):
-    """`mask_extent` of a C-contiguous mask whose rows are whole uint64 words, given as its
-    (h, w / 8) uint64 view: 8 pixels an OR (5-6x faster than numpy's two reductions at
-    640x480). The columns are the words' bytes, little-endian."""
-    cols = np.zeros(m.shape[1], np.uint64)
-    r0, r1 = _rows_and_columns(m, cols)
-    if r0 < 0:
-        return -1, -1, -1, -1
-    bytes_ = cols.view(np.uint8)
-    c0, c1 = 0, bytes_.size - 1
-    while not bytes_[c0]:
-        c0 += 1
-    while not bytes_[c1]:
+    while not pixels[c1]:
         c1 -= 1
     return r0, r1 + 1, c0, c1 + 1
 

@@ -22,14 +22,15 @@ def mask_box(mask: np.ndarray, margin: int = 0) -> tuple[slice, slice] | None:
     words; a strided view is copied first, which costs less than a strided loop), else two
     numpy reductions."""
     h, w = mask.shape
+    if mask.size == 0:
+        return None
     if _switch.enabled():
         from generator.compositing import _kernel  # late: the numpy path never loads numba
 
         m = np.ascontiguousarray(mask).view(np.uint8)  # a strided loop would not vectorise
         if w % 8 == 0 and m.ctypes.data % 8 == 0:
-            r0, r1, c0, c1 = _kernel.mask_extent_words(m.view(np.uint64))
-        else:
-            r0, r1, c0, c1 = _kernel.mask_extent(m)
+            m = m.view(np.uint64)
+        r0, r1, c0, c1 = _kernel.mask_extent(m)
         if r0 < 0:
             return None
     else:

@@ -238,7 +238,7 @@ def test_mask_box_kernel(monkeypatch):
     from generator.sensor._arrays import mask_box
 
     rng = np.random.default_rng(11)
-    cases = []
+    cases = [np.zeros((0, 5), bool), np.zeros((4, 0), bool)]
     for h, w in ((120, 160), (7, 13), (1, 8), (33, 64), (2, 1)):
         cases.append(np.zeros((h, w), bool))
         for y, x in ((0, 0), (h - 1, w - 1), (0, w - 1), (h - 1, 0), (h // 2, min(7, w - 1))):
