@@ -56,6 +56,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--worker":
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
+from real_render import real_render  # noqa: E402
 from revisions import export, require_tree  # noqa: E402
 
 try:  # this tree's layout
@@ -71,37 +72,8 @@ except ImportError:  # a revision of `--against` from before generator/dataset (
         validate_layers,
     )
 from generator.compositing.synthetic import hand_object_layers, write_bank  # noqa: E402
-from generator.scene.spec import view_stem  # noqa: E402
 
 TARGETS = {(320, 240): 200.0, (640, 480): 50.0}
-CACHE = Path.home() / ".cache" / "synthhands" / "bench_composite"
-"""Where the real render fixture is kept (one render per size, made once)."""
-
-
-def real_render(w: int, h: int, cache: Path = CACHE) -> tuple[Path, Path]:
-    """(depth-camera EXR, colour-camera EXR) of one real Blender render of the demo scene (hand
-    gripping a can, head_centre camera, standard preset, `render.color_camera`, the depth camera's
-    view as a geometry view) at w x h, as a production build renders it; rendered once into
-    `cache` (a minute or two on 2 cores)."""
-    folder = cache / f"{w}x{h}-geometry"
-    depth = folder / "render" / "head_centre" / f"{view_stem(0)}.exr"
-    color = depth.with_name(f"{view_stem(0, color=True)}.exr")
-    if depth.is_file() and color.is_file():
-        return depth, color
-    from generator.render.demo import demo_spec
-    from generator.render.launcher import run_render_job
-    from generator.scene.spec import save_spec
-
-    folder.mkdir(parents=True, exist_ok=True)
-    spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard",
-                     camera_names=("head_centre",), color_camera=True, depth_view="geometry")  # fmt: skip
-    run_render_job(save_spec(spec, folder / "spec.json"))
-    found = sorted(Path(spec.output).rglob("*.exr"))
-    if not (depth.is_file() and color.is_file()):
-        raise SystemExit(f"the render job wrote {[str(f) for f in found]}, not {depth} and {color}")
-    return depth, color
-
-
 ASSETS = Path.home() / ".cache" / "synthhands" / "assets"
 
 

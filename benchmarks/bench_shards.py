@@ -6,11 +6,12 @@ the PNGs compress roughly like sensor-simulated composites rather than like flat
 textured composites may compress differently. Prints `FIGURE name value unit` lines for make bench.
 
 Raw-layer samples (`raw_layers: true`, what training's on-the-fly compositing decodes every
-epoch) are timed on the layers of a real render: `benchmarks/bench_composite.py`'s 640x480 demo
-frame (both cameras, the depth camera's view a geometry view, as builds render; rendered once into
-its cache), encoded with `codec.encode_raw_sample` and decoded with `decode_raw_sample` and
-`decode_raw_color_layers`, best of several rounds. `--raw-against REV` times git revision REV's
-codec on the same layers in the same run, rounds interleaved between two worker processes.
+epoch) are timed on the layers of a real render: the benchmarks' 640x480 demo frame
+(`benchmarks/real_render.py`: both cameras, the depth camera's view a geometry view, as builds
+render; rendered once into its cache), encoded with `codec.encode_raw_sample` and decoded with
+`decode_raw_sample` and `decode_raw_color_layers`, best of several rounds. `--raw-against REV`
+times git revision REV's codec on the same layers in the same run, rounds interleaved between two
+worker processes.
 """
 
 from __future__ import annotations
@@ -149,7 +150,7 @@ def raw_worker(tree: str) -> None:
 
 
 def _raw_fixture() -> tuple[Path, Path]:
-    from bench_composite import real_render
+    from real_render import real_render
 
     return real_render(640, 480)
 

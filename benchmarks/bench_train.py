@@ -9,8 +9,9 @@ The on-the-fly-compositing loader figure (`halnet_composite_loader_*`): one work
 samples (`data.composite: true`, `FrameDataset(..., train=True)`) from a raw-layer shard whose every
 sample is stored as a build stores it (`generator.dataset.codec.encode_raw_sample`, so its layer
 dtypes and bytes, and the decode they cost the loader, are a build's): the layers of one real
-Blender render of the demo scene (hand gripping a can, both cameras, 640x480; rendered once into
-~/.cache/synthhands/bench_train), the annotations stick-hand ones, the bank the asset catalogue's.
+Blender render of the demo scene (hand gripping a can, both cameras, 640x480;
+`benchmarks/real_render.py`, rendered once into ~/.cache/synthhands/bench_composite), the
+annotations stick-hand ones, the bank the asset catalogue's.
 Timed per sample after `--composite-warmup` untimed ones.
 
 `--against REV` times only that loader, in this tree and in git revision REV (exported into a
@@ -44,10 +45,10 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--loader-wor
 else:
     sys.path.insert(0, str(REPO))
 
+from real_render import real_render  # noqa: E402
 from revisions import export, require_tree  # noqa: E402
 
 from generator.config import from_dict  # noqa: E402
-from generator.scene.spec import view_stem  # noqa: E402
 from training import train_halnet, train_jornet  # noqa: E402
 from training.config import HALNetConfig, JORNetConfig  # noqa: E402
 from training.data.datasets import FrameDataset  # noqa: E402
@@ -150,39 +151,11 @@ def asset_bank_folders() -> dict:
     return out
 
 
-CACHE = Path.home() / ".cache" / "synthhands" / "bench_train"
-"""Where the real render of `real_render_layers` is kept (rendered once)."""
-
-
-def real_render_layers(w: int = 640, h: int = 480, cache: Path = CACHE) -> Path:
-    """The depth camera's EXR of one real Blender render of the demo scene (hand gripping a can,
-    head_centre camera, standard preset, rendered as builds do: the colour camera too, into the
-    `_color.exr` beside it, and the depth camera's view as a geometry view), rendered once into
-    `cache` (a minute or two on 2 cores)."""
-    folder = cache / f"{w}x{h}-geometry"
-    exr = folder / "render" / "head_centre" / f"{view_stem(0)}.exr"
-    if exr.is_file() and exr.with_name(f"{view_stem(0, color=True)}.exr").is_file():
-        return exr
-    from generator.render.demo import demo_spec
-    from generator.render.launcher import run_render_job
-    from generator.scene.spec import save_spec
-
-    folder.mkdir(parents=True, exist_ok=True)
-    print(f"rendering the layers fixture into {folder} (once) ...", flush=True)
-    spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard", camera_names=("head_centre",),
-                     color_camera=True, depth_view="geometry")  # fmt: skip
-    run_render_job(save_spec(spec, folder / "spec.json"))
-    if not exr.is_file():
-        found = [str(f) for f in sorted(Path(spec.output).rglob("*.exr"))]
-        raise RuntimeError(f"the render job wrote {found}, not {exr}")
-    return exr
-
-
 def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str, int]:
     """A raw-layer shard data set of `samples` samples at 640x480, each stored as a build stores
     it (`encode_raw_sample`: the on-disk dtypes and layout of this process's `generator`). The
     layers are one real Blender render of the demo scene (hand gripping a can: object, skin,
-    forearm and background stages all run; `real_render_layers`), the annotations stick-hand ones
+    forearm and background stages all run; `real_render.real_render`), the annotations stick-hand ones
     (the loader's cost does not depend on them). Falls back to the stick hands' own layers (no
     object) if the render fails. Returns (root, where the layers came from, the bytes of the first
     sample's layer entries: layers.npz + color_layers.npz)."""
@@ -195,9 +168,9 @@ def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str, int]:
 
     layers, source = None, "stick-hand layers (no object)"
     try:
-        exr = real_render_layers(640, 480)
-        layers = validate_layers(read_layers(exr))
-        color_layers = validate_layers(read_layers(exr.with_name(f"{view_stem(0, color=True)}.exr")))
+        depth_exr, color_exr = real_render(640, 480)
+        layers = validate_layers(read_layers(depth_exr))
+        color_layers = validate_layers(read_layers(color_exr))
         source = "layers of a real render (both cameras)"
     except Exception as err:  # noqa: BLE001 - report and fall back
         print(f"no real render layers ({err}); using stick-hand layers", flush=True)
@@ -289,7 +262,7 @@ def against(rev: str, a: argparse.Namespace) -> None:
     from round to round, so that neither always follows the other's cache-warming or load."""
     rounds, n = (3, 8) if a.quick else (4, 16)
     try:  # once, here: the workers find it cached rather than both rendering it
-        real_render_layers(640, 480)
+        real_render(640, 480)
     except Exception as err:  # noqa: BLE001 - the workers fall back to stick-hand layers
         print(f"no real render ({err}); the workers use stick-hand layers", flush=True)
     bank = json.dumps(asset_bank_folders())  # builds what is missing once, before the workers start

@@ -75,10 +75,11 @@ def configure_render(scene, spec: SceneSpec) -> str:
         scene.render.threads_mode = "FIXED"
         scene.render.threads = r.threads
     c = scene.cycles
-    c.samples = r.view_settings()["samples"]
+    view = r.view_settings()
+    c.samples = view["samples"]
     c.use_adaptive_sampling = False  # same work for every pixel: comparable timings, no seams
     c.use_denoising = False  # the compositor denoises combined and light layers (compositor.py)
-    c.max_bounces = r.view_settings()["max_bounces"]
+    c.max_bounces = view["max_bounces"]
     c.diffuse_bounces = min(4, preset["max_bounces"])
     c.glossy_bounces = min(4, preset["max_bounces"])
     c.transparent_max_bounces = 8
