@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import os
 import sys
 from pathlib import Path
 
@@ -65,7 +66,22 @@ def _usage(commands: dict[str, tuple[str, str]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """Run one subcommand; its exit code. A reader that closes the pipe early (`synthhands
+    --help | head -1`) ends the command quietly with 141, as a shell tool dies of SIGPIPE: no
+    traceback, and nothing more is written."""
+    try:
+        code = _dispatch(list(sys.argv[1:] if argv is None else argv))
+        sys.stdout.flush()  # here, not at the interpreter's exit, where the error could not be caught
+        return code
+    except BrokenPipeError:
+        # the interpreter flushes stdout again at exit: point it at /dev/null so that flush is quiet
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        return 141
+
+
+def _dispatch(argv: list[str]) -> int:
     commands = available_commands()
     if not argv or argv[0] in ("-h", "--help"):
         print(_usage(commands))

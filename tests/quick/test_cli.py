@@ -45,3 +45,15 @@ def test_hand_info_and_fit(tmp_path):
     assert proc.returncode == 2 and "illimetres" in proc.stderr
     assert not (tmp_path / "bad.npz").exists()
     assert list(tmp_path.glob("*.tmp.npz")) == []
+
+
+def test_closed_pipe_ends_quietly():
+    # the reader is gone before the command writes (as `synthhands --help | head -0`): no
+    # traceback, and the exit code of a tool killed by SIGPIPE
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "synthhands", "--help"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait() == 141, err
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
