@@ -48,8 +48,9 @@ def relight(color, lum, m, light, gcol, glight, emission, alb_old, alb_new, lum_
     new albedo; lum_new (h, w) float32: the new albedo's luminance; floor float32: radiance under
     which the additive change is taken. Per channel, as numpy: rest = gcol * glight + emission,
     old = alb_old * light + rest, new = alb_new * light + rest, then colour * new / old (old
-    above floor) or colour + (new - old)."""
+    above floor) or colour + (new - old). lum and lum_new empty (0, 0): the colour only."""
     h, w = m.shape
+    with_lum = lum.shape[0] > 0
     for y in range(h):
         for x in range(w):
             if not m[y, x]:
@@ -67,7 +68,8 @@ def relight(color, lum, m, light, gcol, glight, emission, alb_old, alb_new, lum_
                     color[y, x, c] = v * new / old
                 else:
                     color[y, x, c] = v + (new - old)
-            lum[y, x] = lum_new[y, x]
+            if with_lum:
+                lum[y, x] = lum_new[y, x]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -389,19 +391,20 @@ def register_black(z, Z, seen, tol, mx):
 
 
 @nb.njit(cache=True, nogil=True)
-def masked_channels(img, m, n):
-    """The n pixels of img (h, w, 3) where m (h, w) is set, as (3, n) float32 channel rows, in
-    row-major pixel order (`img[m].T`, contiguous)."""
-    h, w = m.shape
-    out = np.empty((3, n), np.float32)
-    k = 0
+def metered_pixels(hand, arm, alpha, depth, light):
+    """`compositor._metered_pixels` in one pass: the pixels of light (h, w, 3) float32 where hand
+    or arm (h, w) bool is set, alpha (h, w) float32 >= 1 and depth (h, w) float32 > 0, as (n, 3)
+    float32 in row-major order (`light[m]`)."""
+    h, w = hand.shape
+    out = np.empty((h * w, 3), np.float32)
+    n = 0
     for y in range(h):
         for x in range(w):
-            if m[y, x]:
+            if (hand[y, x] or arm[y, x]) and alpha[y, x] >= 1.0 and depth[y, x] > 0:
                 for c in range(3):
-                    out[c, k] = img[y, x, c]
-                k += 1
-    return out
+                    out[n, c] = light[y, x, c]
+                n += 1
+    return out[:n]
 
 
 @nb.njit(cache=True, nogil=True)

@@ -226,16 +226,19 @@ def _apply_region(color, lum, mask, region, albedo, L, rendered):
     tests/blender/test_skin_swap.py). It is exact where nothing changes and keeps the render's
     anti-aliased edges (the albedo and UV passes are averaged over the pixel's samples, empty ones
     included: premultiplied by the coverage). Near-black pixels take the additive change.
-    color None: only `lum` changes (a view whose colour is made from another render)."""
+    color None: only `lum` changes (a view whose colour is made from another render); lum None:
+    only `color` (the colour camera's view: the sensor's reflectance comes from the depth view)."""
     m = mask[region] & rendered[region]
     if color is None:
         np.copyto(lum[region], luminance(albedo), where=m)
         return
     if _kernel.enabled():  # the same chain in one compiled pass (generator.compositing._kernel)
+        no_lum = np.empty((0, 0), np.float32)
         _kernel.relight(
-            color[region], lum[region], m, L["diffuse_light"][region], L["glossy_color"][region],
-            L["glossy_light"][region], L["emission"][region], L["albedo"][region], albedo,
-            luminance(albedo), np.float32(_RELIGHT_FLOOR),
+            color[region], no_lum if lum is None else lum[region], m, L["diffuse_light"][region],
+            L["glossy_color"][region], L["glossy_light"][region], L["emission"][region],
+            L["albedo"][region], albedo, no_lum if lum is None else luminance(albedo),
+            np.float32(_RELIGHT_FLOOR),
         )  # fmt: skip
         return
     light = L["diffuse_light"][region]
@@ -248,7 +251,8 @@ def _apply_region(color, lum, mask, region, albedo, L, rendered):
     c = color[region]
     relit = np.where(old > _RELIGHT_FLOOR, c * new / np.maximum(old, _RELIGHT_FLOOR), c + (new - old))
     np.copyto(c, relit, where=m[..., None])
-    np.copyto(lum[region], luminance(albedo), where=m)
+    if lum is not None:
+        np.copyto(lum[region], luminance(albedo), where=m)
 
 
 def _texture_uv(L: dict, region) -> tuple[np.ndarray, np.ndarray]:
@@ -563,27 +567,27 @@ def _render_light(L: dict) -> tuple[np.ndarray, float] | None:
     # the pixels lie inside the render's foreground box: the same pixels in the same order there
     box = _render_box(L, _render_foreground(L))
     out = None
-    m = None if box is None else (L["mask_hand"][box] | L["mask_forearm"][box])
-    if m is not None:
-        m &= (L["alpha"][box] >= 1.0) & (L["depth"][box] > 0)
-    n = 0 if m is None else int(np.count_nonzero(m))
-    if n >= 16:
+    pixels = None if box is None else _metered_pixels(L, box)
+    if pixels is not None and len(pixels) >= 16:
+        lum = luminance(pixels[None])[0]
+        lum_median = float(np.median(lum, overwrite_input=True))  # both are temporaries: no copies
         # (3, n) channel rows: the medians partition contiguous rows (the same values as a median
         # down the columns of the (n, 3) pixels)
-        rows = _masked_channels(L["diffuse_light"][box], m, n)
-        lum = luminance(np.ascontiguousarray(rows.T)[None])[0]
-        lum_median = float(np.median(lum, overwrite_input=True))  # both are temporaries: no copies
+        rows = np.ascontiguousarray(pixels.T)
         out = (np.median(rows, axis=1, overwrite_input=True).astype(np.float64), lum_median)
     if cache is not None:
         cache["light"] = out
     return out
 
 
-def _masked_channels(img: np.ndarray, m: np.ndarray, n: int) -> np.ndarray:
-    """The n pixels of img (h, w, 3) where m (h, w) bool is set, as (3, n) float32 rows."""
+def _metered_pixels(L: dict, box) -> np.ndarray:
+    """The diffuse light (n, 3) float32 of the fully covered hand and arm pixels with depth inside
+    `box`, in row-major order: what the exposure is metered on."""
+    hand, arm, alpha, depth = (L[k][box] for k in ("mask_hand", "mask_forearm", "alpha", "depth"))
     if _kernel.enabled():
-        return _kernel.masked_channels(img, m, n)
-    return np.ascontiguousarray(img[m].T)
+        return _kernel.metered_pixels(hand, arm, alpha, depth, L["diffuse_light"][box])
+    m = (hand | arm) & (alpha >= 1.0) & (depth > 0)
+    return L["diffuse_light"][box][m]
 
 
 def foreground_gains(L: dict, cfg: ColorCameraConfig, cp: dict) -> np.ndarray:
@@ -783,9 +787,8 @@ def _rendered_color_view(Lc, rig: Rig, bg_layer, params: dict, bank, gains, arm_
     Lb = {k: Lc[k][box] for k in _APPEARANCE}
     rb = rendered[box]
     color_b = Lb["combined"].copy()
-    lum_b = luminance(Lb["albedo"])
-    _retexture_object(Lb, color_b, lum_b, params["object_texture"], bank, rb)
-    _swap_skin(Lb, color_b, lum_b, params["skin"], bank, rb, arm_ratio)
+    _retexture_object(Lb, color_b, None, params["object_texture"], bank, rb)
+    _swap_skin(Lb, color_b, None, params["skin"], bank, rb, arm_ratio)
     alpha_b = np.where(rb, np.minimum(Lb["alpha"], 1.0), np.float32(0))
     fg = (color_b, alpha_b, np.where(rb, Lc["depth"][box], np.float32(0)), box)
     return _over(fg, background, hw, gains, owned=True), zc

@@ -217,6 +217,34 @@ def test_texture_lookup_kernel(monkeypatch, tile):
     assert_arrays_equal(ref, got)
 
 
+def test_relight_kernel_with_and_without_luminance(monkeypatch):
+    """`_apply_region` in both paths: the same colour and luminance; without a luminance (the
+    colour camera's view) the same colour."""
+    from generator.compositing.compositor import _apply_region
+
+    rng = np.random.default_rng(8)
+    names = ("diffuse_light", "glossy_color", "glossy_light", "emission", "albedo")
+    L = {k: rng.random((H, W, 3), dtype=np.float32) for k in names}
+    L["diffuse_light"][::5] = 0.0  # near-black pixels: the additive change
+    mask, rendered = rng.random((2, H, W)) < 0.6
+    region = (slice(7, 90), slice(12, 140))
+    albedo = rng.random((83, 128, 3), dtype=np.float32)
+    color0 = rng.random((H, W, 3), dtype=np.float32)
+
+    def relit(with_lum: bool):
+        color, lum = color0.copy(), np.full((H, W), -1.0, np.float32)
+        _apply_region(color, lum if with_lum else None, mask, region, albedo, L, rendered)
+        return color, lum
+
+    (c_ref, l_ref), (c_got, l_got) = both(monkeypatch, relit, True)
+    assert_arrays_equal((c_ref, l_ref), (c_got, l_got))
+    assert not np.array_equal(c_ref, color0) and (l_ref >= 0).any()
+    for kernel in ("numpy", "numba"):
+        color, lum = run(kernel, monkeypatch, relit, False)
+        assert_arrays_equal(color, c_ref)
+        assert (lum == -1.0).all()
+
+
 def test_small_kernels(monkeypatch):
     from generator.compositing import compositor as C
 
@@ -226,9 +254,15 @@ def test_small_kernels(monkeypatch):
     assert_arrays_equal(*both(monkeypatch, C._camera_lut, big[10:-10, 7:-13], cp))  # a strided view
     native = rng.integers(0, 12001, (H, W)).astype(np.int32)
     assert_arrays_equal(*both(monkeypatch, C._native_outputs, native, CompositeConfig().sensor))
-    img = rng.random((H, W, 3), dtype=np.float32)[5:100, 3:200]
-    m = rng.random(img.shape[:2]) < 0.4
-    assert_arrays_equal(*both(monkeypatch, C._masked_channels, img, m, int(np.count_nonzero(m))))
+    # the metered pixels: hand or arm, fully covered (alpha exactly 1 counts), with depth
+    L = {"diffuse_light": rng.random((H, W, 3), dtype=np.float32)}
+    L["mask_hand"], L["mask_forearm"] = rng.random((2, H, W)) < 0.3
+    L["alpha"] = rng.choice(np.float32([0.5, 0.999, 1.0, 1.2]), (H, W))
+    L["depth"] = rng.choice(np.float32([0.0, -1.0, 0.4]), (H, W))
+    box = (slice(5, 100), slice(3, 150))
+    ref, got = both(monkeypatch, C._metered_pixels, L, box)
+    assert_arrays_equal(ref, got)
+    assert 0 < len(got) < 95 * 147 and got.flags.c_contiguous
 
 
 def test_mask_box_kernel(monkeypatch):
