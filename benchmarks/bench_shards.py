@@ -97,25 +97,66 @@ def run(n: int, width: int, height: int) -> None:
     print(f"FIGURE shard_validate_{tag} {t_val * 1e3:.2f} ms/sample")
 
 
-def png_levels(n: int, width: int, height: int, levels=(1, 3, 6)) -> None:
-    """Size and time of the four PNGs of a sample per zlib level, relative to the level we use."""
-    samples = make_samples(n, width, height, seed=1)
-    res = {}
-    for level in levels:
-        t0, total = time.perf_counter(), 0
-        for _, images, _ in samples:
-            for img in images.values():
-                img = np.ascontiguousarray(img[..., ::-1] if img.ndim == 3 else img)
-                total += len(cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, level])[1])
-        res[level] = (time.perf_counter() - t0, total)
-    t_ref, s_ref = res[codec.PNG_COMPRESSION]
-    for level, (t, s) in res.items():
-        print(
-            f"  PNG level {level}: size x{s / s_ref:.3f}, time x{t / t_ref:.2f} "
-            f"(vs level {codec.PNG_COMPRESSION})"
-        )
-        print(f"FIGURE png_level{level}_size_ratio_{width}x{height} {s / s_ref:.3f} x")
-        print(f"FIGURE png_level{level}_time_ratio_{width}x{height} {t / t_ref:.2f} x")
+PNG_VARIANTS = {
+    "level 1": (cv2.IMWRITE_PNG_COMPRESSION, 1),
+    "level 3": (cv2.IMWRITE_PNG_COMPRESSION, 3),
+    "level 6": (cv2.IMWRITE_PNG_COMPRESSION, 6),
+    "Huffman only": (
+        cv2.IMWRITE_PNG_COMPRESSION,
+        3,
+        cv2.IMWRITE_PNG_STRATEGY,
+        cv2.IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY,
+    ),
+    "in use": codec.PNG_PARAMS,
+}
+"""zlib settings compared by `png_settings` (the first three with zlib's default strategy)."""
+
+
+def png_settings(tag: str, images: list[np.ndarray], rounds: int = 3) -> None:
+    """Size and time of PNG-encoding `images` (the four PNGs of each sample, as `encode_png` gets
+    them, BGR) per zlib setting of `PNG_VARIANTS`, against the one in use (`codec.PNG_PARAMS`);
+    best of `rounds`, the settings interleaved round by round."""
+    best = dict.fromkeys(PNG_VARIANTS, float("inf"))
+    size = dict.fromkeys(PNG_VARIANTS, 0)
+    for _ in range(rounds):
+        for name, params in PNG_VARIANTS.items():
+            t0 = time.perf_counter()
+            size[name] = sum(len(cv2.imencode(".png", img, params)[1]) for img in images)
+            best[name] = min(best[name], time.perf_counter() - t0)
+    n = len(images) / 4
+    for name in PNG_VARIANTS:
+        ratios = f"size x{size[name] / size['in use']:.3f}, time x{best[name] / best['in use']:.2f}"
+        print(f"  PNG {name} ({tag}): {size[name] / n / 1024:.0f} KiB, {best[name] / n * 1e3:.1f} ms per "
+              f"sample; {ratios} of the one in use")  # fmt: skip
+        slug = name.replace(" ", "_")
+        print(f"FIGURE png_{slug}_size_ratio_{tag} {size[name] / size['in use']:.3f} x")
+        print(f"FIGURE png_{slug}_time_ratio_{tag} {best[name] / best['in use']:.2f} x")
+
+
+def _bgr(images: dict) -> list[np.ndarray]:
+    """A sample's four images as `encode_png` passes them to cv2 (colour as BGR, contiguous)."""
+    out = []
+    for name in codec.REQUIRED_IMAGES:
+        img = images[name]
+        out.append(np.ascontiguousarray(img[..., ::-1] if img.ndim == 3 else img))
+    return out
+
+
+def png_synthetic(n: int, width: int, height: int) -> None:
+    """`png_settings` on the noisy synthetic samples of `run`."""
+    images = [img for _, sample, _ in make_samples(n, width, height, seed=1) for img in _bgr(sample)]
+    png_settings(f"synthetic_{width}x{height}", images)
+
+
+def png_production(n: int) -> None:
+    """`png_settings` on production composites at 640x480: the real render of
+    `benchmarks/real_render.py` composited with the whole asset catalogue, as `bench_composite
+    --production` makes them (a new seed, so texture and background, per sample)."""
+    from bench_composite import ProductionRender, catalogue_bank
+
+    bank, render = catalogue_bank(), ProductionRender(640, 480)
+    images = [img for s in range(n) for img in _bgr(render.sample(s, bank))]
+    png_settings("production_640x480", images)
 
 
 def raw_worker(tree: str) -> None:
@@ -218,7 +259,8 @@ def main() -> None:
     if not args.only_raw:
         for width, height in ((320, 240), (640, 480)):
             run(n, width, height)
-        png_levels(n // 2, 320, 240)
+        png_synthetic(n // 2, 320, 240)
+        png_production(8 if args.quick else 24)
     raw_layers(rounds=3 if args.quick else 5, per_round=3, against=args.raw_against)
 
 

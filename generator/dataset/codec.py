@@ -11,8 +11,8 @@ slash, so a key must contain no dot at all; `check_key` enforces that.
 
 Encoding is deterministic, so the same sample always gives the same bytes (the resume test of
 the build compares shard bytes):
-  * PNG through `cv2.imencode` with a fixed compression level (zlib output depends only on the
-    input and the level);
+  * PNG through `cv2.imencode` with fixed zlib settings (`PNG_PARAMS`: zlib output depends only
+    on the input and the settings);
   * the annotation as JSON with sorted keys, no whitespace, floats rounded to `FLOAT_DIGITS`
     decimals (1 micrometre for metres, 1e-6 px for pixels), NaN/inf refused;
   * raw layers as an `.npz` whose zip entries carry a fixed timestamp (numpy's own `savez`
@@ -41,7 +41,17 @@ FLOAT_DIGITS = 6
 """Decimals kept for every float in an annotation."""
 
 PNG_COMPRESSION = 3
-"""zlib level for every PNG (3: near the size of 9 at a fraction of the time)."""
+"""zlib level for every PNG (with `PNG_STRATEGY` zlib only tells level 0, stored, from the rest)."""
+
+PNG_STRATEGY = cv2.IMWRITE_PNG_STRATEGY_RLE
+"""zlib's run-length strategy for every PNG: a composite's sensor noise leaves the default
+strategy's match search little to find; run-length matches (distance one: flat filtered rows,
+the empty depth and mask areas) and the Huffman code are most of what compresses, at about 0.6x
+the time and 0.9x the bytes of the default strategy at level 3 on production composites at 640x480
+(`benchmarks/bench_shards.py`: docs/dataset_format.md, section 9)."""
+
+PNG_PARAMS = (cv2.IMWRITE_PNG_COMPRESSION, PNG_COMPRESSION, cv2.IMWRITE_PNG_STRATEGY, PNG_STRATEGY)
+"""`cv2.imencode` parameters of every PNG."""
 
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 """Timestamp of every entry inside `layers.npz` (the earliest a zip can hold)."""
@@ -167,7 +177,7 @@ def encode_png(img: np.ndarray, where: str = "?") -> bytes:
     """(H, W) uint8/uint16 or (H, W, 3) uint8 RGB -> PNG bytes (deterministic)."""
     if img.ndim == 3:
         img = cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_RGB2BGR)
-    ok, buf = cv2.imencode(".png", np.ascontiguousarray(img), [cv2.IMWRITE_PNG_COMPRESSION, PNG_COMPRESSION])
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(img), PNG_PARAMS)
     if not ok:
         raise SampleError(f"{where}: PNG encoding failed")
     return buf.tobytes()
