@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
+from generator.dataset._half import to_float16, to_float32
 from generator.dataset.layers import LayerError, framed_layers, validate_layers
 from generator.dataset.npz import NpzError, read_npz
 
@@ -302,8 +303,8 @@ def _as_stored(layers: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     for name, a in layers.items():
         a = a[rows, cols]
         if a.dtype == np.float32:
-            half = a.astype(np.float16)
-            if np.array_equal(half.astype(np.float32), a):  # NaNs were refused by validate_layers
+            half = to_float16(a)
+            if np.array_equal(to_float32(half), a):  # NaNs were refused by validate_layers
                 a = half
         out[name] = a
     return out
@@ -349,7 +350,7 @@ def _decode_layers(sample: dict, entry: str) -> dict[str, np.ndarray]:
     stored = decode_npz(sample[entry], where)
     window = stored.pop(RAW_WINDOW, None)
     if window is None:  # written before the window: full frames, checked by the caller
-        return {k: a.astype(np.float32 if a.dtype == np.float16 else a.dtype) for k, a in stored.items()}
+        return {k: to_float32(a) if a.dtype == np.float16 else a.copy() for k, a in stored.items()}
     if window.shape != (4,) or window.dtype.kind not in "iu":
         raise SampleError(f"{where}: {RAW_WINDOW} is {window.dtype} {window.shape}, not 4 integers")
     try:

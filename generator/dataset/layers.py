@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 
+from generator.dataset._half import to_float32
 from handmodel.joints import WEBXR_FROM_SYNTHHANDS, WEBXR_JOINT_NAMES, WEBXR_METACARPALS
 
 PASS_INDEX = {"hand": 1, "forearm": 2, "object": 3}
@@ -201,8 +202,8 @@ def _into_frame(cut: dict, y0: int, x0: int, height: int, width: int) -> dict[st
     float16 becomes float32, the layer contract's type."""
     out = {}
     for name, a in cut.items():
-        a = np.asarray(a)
-        full = np.zeros((height, width) + a.shape[2:], np.float32 if a.dtype == np.float16 else a.dtype)
+        a = to_float32(a) if np.asarray(a).dtype == np.float16 else np.asarray(a)
+        full = np.zeros((height, width) + a.shape[2:], a.dtype)
         full[y0 : y0 + a.shape[0], x0 : x0 + a.shape[1]] = a
         out[name] = full
     return out
@@ -225,7 +226,7 @@ def _checked_layer(name: str, arr: np.ndarray, shape: tuple[int, ...], kind: str
         return np.ascontiguousarray(arr, dtype=np.uint8)
     if arr.dtype.kind != "f":
         raise LayerError(f"layer {name!r}: expected floating point, got {arr.dtype}")
-    return np.ascontiguousarray(arr, dtype=np.float32)
+    return to_float32(arr) if arr.dtype == np.float16 else np.ascontiguousarray(arr, dtype=np.float32)
 
 
 def _check_finite(floats: dict[str, np.ndarray]) -> None:

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import cv2
 import numpy as np
 
+from generator.dataset._half import to_float32
 from generator.dataset.colorspace import encode_srgb8
 from generator.dataset.layers import (
     LAYER_NAMES,
@@ -60,17 +62,27 @@ def _window(ch: dict[str, np.ndarray], note: str, path: Path) -> tuple:
     return window
 
 
-def _get(ch: dict, path: Path, name: str) -> np.ndarray:
+def _get(ch: dict, path: Path, name: str, channels: int | None = None) -> np.ndarray:
+    """Layer `name` as a new C-contiguous float32 array, its first `channels` channels (None: all)."""
     for key in (name, f"{name}.V"):
         if key in ch:
-            return ch[key].astype(np.float32)
-    xyz = [f"{name}.{c}" for c in "XYZ"]
-    if all(k in ch for k in xyz):
-        return np.stack([ch[k] for k in xyz], -1).astype(np.float32)
-    rgb = [f"{name}.{c}" for c in "RGB"]
-    if all(k in ch for k in rgb):
-        return np.stack([ch[k] for k in rgb], -1).astype(np.float32)
+            return _float32(ch[key], channels)
+    for axes in ("XYZ", "RGB"):
+        keys = [f"{name}.{c}" for c in axes[:channels]]
+        if all(k in ch for k in keys):  # interleaved by cv2: several times numpy's strided stack
+            return _float32(cv2.merge([_float32(ch[k]) for k in keys]))
     raise LayerError(f"{path}: layer {name!r} missing (have: {', '.join(sorted(ch))})")
+
+
+def _float32(a: np.ndarray, channels: int | None = None) -> np.ndarray:
+    """A C-contiguous float32 copy of a channel array, its first `channels` channels (half floats
+    through `to_float32`; an RGBA layer's alpha dropped by cv2, several times faster than numpy's
+    strided copy of a channel slice)."""
+    if channels is not None and a.ndim == 3 and a.shape[-1] != channels:
+        if a.shape[-1] == 4 and channels == 3:
+            return cv2.cvtColor(_float32(a), cv2.COLOR_RGBA2RGB)
+        a = a[..., :channels]
+    return to_float32(a) if a.dtype == np.float16 else np.array(a, np.float32, order="C")
 
 
 def read_layers(path: str | Path) -> dict[str, np.ndarray]:
@@ -92,15 +104,15 @@ def read_layers(path: str | Path) -> dict[str, np.ndarray]:
 def _layers(ch: dict[str, np.ndarray], path: Path) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     for name in RGB_LAYERS:
-        out[name] = np.ascontiguousarray(_get(ch, path, name)[..., :3])
+        out[name] = _get(ch, path, name, 3)
     depth = _get(ch, path, "depth")
     depth = np.where(np.isfinite(depth) & (depth < INVALID_DEPTH_ABOVE), depth, 0.0).astype(np.float32)
     out["depth"] = depth
-    normal = _get(ch, path, "normal")[..., :3]
+    normal = _get(ch, path, "normal", 3)
     length = np.linalg.norm(normal, axis=-1, keepdims=True)
     # edge pixels average normals with empty background: renormalise what has coverage
     out["normal"] = np.where(length > 1e-6, normal / np.maximum(length, 1e-6), 0.0).astype(np.float32)
-    out["uv"] = np.ascontiguousarray(_get(ch, path, "uv")[..., :2])
+    out["uv"] = _get(ch, path, "uv", 2)
     index = np.rint(_get(ch, path, "index")).astype(np.int32)
     for part, value in PASS_INDEX.items():
         out[f"mask_{part}"] = index == value
