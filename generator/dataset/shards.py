@@ -392,7 +392,7 @@ def iter_tar(path: str | Path) -> Iterator[dict]:
                 if ext in current:
                     raise ShardError(f"{path}: sample {key!r} has entry {ext!r} twice")
                 current[ext] = tar.extractfile(member).read()
-            _check_tail(f, tar.offset, path, current)
+            _check_end(f, tar.offset, path, current and current["__key__"])
     except (tarfile.TarError, EOFError, OSError) as err:
         at = f" in sample {current['__key__']!r}" if current else ""
         raise ShardError(f"{path}: unreadable tar{at}: {err}") from err
@@ -402,13 +402,20 @@ def iter_tar(path: str | Path) -> Iterator[dict]:
         yield current
 
 
-def _check_tail(f, offset: int, path: Path, current: dict | None) -> None:
-    """tarfile ends silently at a damaged header after the first one; data after the end means that."""
+def _check_end(f, offset: int, path: Path, last_key: str | None) -> None:
+    """ShardError unless the tar ends whole: tarfile's iteration stops silently at a damaged header
+    after the first one, and at the end of a file cut short at (or inside) a member's header, with
+    `offset` there. A whole tar has its end-of-archive marker there (two zero blocks) and nothing
+    but zeros after it."""
     f.seek(offset)
+    tail = 0
+    at = f" (last sample read: {last_key!r})" if last_key else ""
     while block := f.read(1 << 20):
         if block.count(0) != len(block):
-            at = f" (last sample read: {current['__key__']!r})" if current else ""
             raise ShardError(f"{path}: unreadable tar: a damaged member header at byte {offset}{at}")
+        tail += len(block)
+    if tail < 2 * tarfile.BLOCKSIZE:
+        raise ShardError(f"{path}: unreadable tar: cut short at byte {offset}, no end-of-archive marker{at}")
 
 
 def shard_paths(root: str | Path, kind: str = "shards") -> list[Path]:
@@ -490,13 +497,15 @@ class IndexedShards:
         if not path.is_file():
             raise ShardError(f"{path}: shard listed in the manifest is missing")
         entries: dict[str, dict[str, tuple[int, int]]] = {}
+        key = None
         try:
-            with tarfile.open(path) as tar:
+            with open(path, "rb") as f, tarfile.open(fileobj=f, mode="r:") as tar:
                 for m in tar:
                     if not m.isfile():
                         raise ShardError(f"{path}: member {m.name!r} is not a regular file")
                     key, ext = split_member(m.name)
                     entries.setdefault(key, {})[ext] = (m.offset_data, m.size)
+                _check_end(f, tar.offset, path, key)
         except (tarfile.TarError, OSError) as err:
             raise ShardError(f"{path}: not a readable tar: {err}") from err
         except SampleError as err:

@@ -207,6 +207,28 @@ def test_shard_write_read_round_trip_through_webdataset(tmp_path):
     assert members[0].name == "scene0001/chest/00000000.color.png"  # sorted within a sample
 
 
+@pytest.mark.parametrize("cut", ["at_last_header", "inside_last_header", "before_end_marker"])
+def test_a_tar_cut_short_between_members_is_named(tmp_path, cut):
+    """tarfile's iteration stops silently where a file cut short lacks a member's header: the
+    readers must still refuse it (else the last sample comes back without its later entries)."""
+    with sh.ShardWriter(tmp_path, "s") as w:
+        for sample in _samples(2):
+            w.write(sample)
+    tar = tmp_path / "s.tar"
+    with tarfile.open(tar) as t:
+        last = t.getmembers()[-1]
+    end = last.offset_data + -(-last.size // tarfile.BLOCKSIZE) * tarfile.BLOCKSIZE
+    at = {"at_last_header": last.offset, "inside_last_header": last.offset + 100, "before_end_marker": end}
+    tar.write_bytes(tar.read_bytes()[: at[cut]])
+    named = f"{tar}: unreadable tar: " + (
+        "a damaged member header" if cut == "inside_last_header" else "cut short"
+    )
+    with pytest.raises(sh.ShardError, match=named):
+        list(sh.iter_tar(tar))
+    with pytest.raises(sh.ShardError, match=named):
+        sh.IndexedShards._index(tar)
+
+
 def test_same_samples_give_the_same_shard_bytes(tmp_path):
     for d in ("a", "b"):
         with sh.ShardWriter(tmp_path / d, "s") as w:
