@@ -202,7 +202,9 @@ def _into_frame(cut: dict, y0: int, x0: int, height: int, width: int) -> dict[st
     float16 becomes float32, the layer contract's type."""
     out = {}
     for name, a in cut.items():
-        a = to_float32(a) if np.asarray(a).dtype == np.float16 else np.asarray(a)
+        a = np.asarray(a)
+        if a.dtype == np.float16:
+            a = to_float32(a)
         full = np.zeros((height, width) + a.shape[2:], a.dtype)
         full[y0 : y0 + a.shape[0], x0 : x0 + a.shape[1]] = a
         out[name] = full

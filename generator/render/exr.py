@@ -70,7 +70,7 @@ def _get(ch: dict, path: Path, name: str, channels: int | None = None) -> np.nda
     for axes in ("XYZ", "RGB"):
         keys = [f"{name}.{c}" for c in axes[:channels]]
         if all(k in ch for k in keys):  # interleaved by cv2: several times numpy's strided stack
-            return _float32(cv2.merge([_float32(ch[k]) for k in keys]))
+            return cv2.merge([_float32(ch[k]) for k in keys])
     raise LayerError(f"{path}: layer {name!r} missing (have: {', '.join(sorted(ch))})")
 
 
@@ -80,7 +80,8 @@ def _float32(a: np.ndarray, channels: int | None = None) -> np.ndarray:
     strided copy of a channel slice)."""
     if channels is not None and a.ndim == 3 and a.shape[-1] != channels:
         if a.shape[-1] == 4 and channels == 3:
-            return cv2.cvtColor(_float32(a), cv2.COLOR_RGBA2RGB)
+            rgba = to_float32(a) if a.dtype == np.float16 else np.ascontiguousarray(a, np.float32)
+            return cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)
         a = a[..., :channels]
     return to_float32(a) if a.dtype == np.float16 else np.array(a, np.float32, order="C")
 
