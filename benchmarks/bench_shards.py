@@ -3,7 +3,10 @@
 Samples are the synthetic ones of `tests.fixtures.synthetic_dataset` (real annotations, drawn images)
 with Gaussian noise added to colour (sigma 4 levels) and depth (sigma 2 mm on valid pixels), so
 the PNGs compress roughly like sensor-simulated composites rather than like flat drawings; real
-textured composites may compress differently. Prints `FIGURE name value unit` lines for make bench.
+textured composites may compress differently, so the zlib settings of the PNGs are also compared
+on production composites (`png_production`: the real 640x480 render composited with the whole
+asset catalogue, as `bench_composite --production` makes them). Prints `FIGURE name value unit`
+lines for make bench.
 
 Raw-layer samples (`raw_layers: true`, what training's on-the-fly compositing decodes every
 epoch) are timed on the layers of a real render: the benchmarks' 640x480 demo frame
