@@ -213,6 +213,7 @@ def _lookup(L: dict, region, texture: np.ndarray, scale=1.0, rotation_deg=0.0, o
 
 
 _RELIGHT_FLOOR = 1e-3  # linear radiance under which a pixel takes the additive change only
+_NO_LUM = np.empty((0, 0), np.float32)  # `_kernel.relight` without a luminance to write
 
 
 def _apply_region(color, lum, mask, region, albedo, L, rendered):
@@ -233,11 +234,10 @@ def _apply_region(color, lum, mask, region, albedo, L, rendered):
         np.copyto(lum[region], luminance(albedo), where=m)
         return
     if _kernel.enabled():  # the same chain in one compiled pass (generator.compositing._kernel)
-        no_lum = np.empty((0, 0), np.float32)
+        lum_out, lum_new = (_NO_LUM, _NO_LUM) if lum is None else (lum[region], luminance(albedo))
         _kernel.relight(
-            color[region], no_lum if lum is None else lum[region], m, L["diffuse_light"][region],
-            L["glossy_color"][region], L["glossy_light"][region], L["emission"][region],
-            L["albedo"][region], albedo, no_lum if lum is None else luminance(albedo),
+            color[region], lum_out, m, L["diffuse_light"][region], L["glossy_color"][region],
+            L["glossy_light"][region], L["emission"][region], L["albedo"][region], albedo, lum_new,
             np.float32(_RELIGHT_FLOOR),
         )  # fmt: skip
         return

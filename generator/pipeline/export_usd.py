@@ -138,10 +138,8 @@ def load_sequence(root: Path, key: str) -> Sequence:
             if camera == seq.camera:
                 imgs, a = codec.decode_sample(raw, images=("depth", "color_on_depth"))
                 seq.depth[int(frame)] = imgs
-            elif "json" not in raw:
-                raise sh.ShardError(f"{path}: sample {raw['__key__']!r} has no json entry")
             else:
-                a = codec.decode_annotation(raw["json"], raw["__key__"])
+                _, a = codec.decode_sample(raw, images=())  # the annotation only
             seq.anns[(int(frame), camera)] = a
     seq.anns[(seq.frame, seq.camera)] = ann
     seq.depth.setdefault(seq.frame, images)
