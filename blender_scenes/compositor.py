@@ -80,10 +80,11 @@ def _light_sum(nt, rl, kind: str, denoise: dict | None):
     nt.links.new(rl.outputs[f"{kind} Direct"], add.inputs[6])  # A (colour)
     nt.links.new(rl.outputs[f"{kind} Indirect"], add.inputs[7])  # B (colour)
     summed = add.outputs[2]  # Result (colour)
-    if not denoise:
+    if not denoise or denoise["denoise_light_quality"] == "None":
         return summed
     # light carries no albedo: the normal is the only guide
-    return _denoise(nt, summed, None, rl.outputs["Denoising Normal"], denoise)
+    settings = {**denoise, "denoise_quality": denoise["denoise_light_quality"]}
+    return _denoise(nt, summed, None, rl.outputs["Denoising Normal"], settings)
 
 
 def _file_output(nt, directory: str, name: str, fmt: str, depth: str):
@@ -106,7 +107,8 @@ class Outputs:
     """The compositor graph; `point_to(directory, stem)` retargets the file outputs per render."""
 
     def __init__(self, scene, *, denoise: dict | None, exr_half: bool, raw_preview: bool):
-        """denoise: None, or the preset's OIDN settings (`denoise_prefilter`, `denoise_quality`).
+        """denoise: None, or the preset's OIDN settings (`denoise_prefilter`, `denoise_quality`
+        for the combined image, `denoise_light_quality` for the light layers).
 
         Cycles' own denoiser is off: the combined image is denoised here too (albedo and normal
         guides), where the prefilter and quality can be chosen per preset.

@@ -31,20 +31,39 @@ from generator.scene import arm
 SPEC_VERSION = 1
 
 PRESETS: dict[str, dict] = {
-    "draft": {"samples": 4, "max_bounces": 4, "denoise_prefilter": "Fast", "denoise_quality": "Fast"},
+    "draft": {
+        "samples": 4,
+        "max_bounces": 4,
+        "denoise_prefilter": "Fast",
+        "denoise_quality": "Fast",
+        "denoise_light_quality": "Fast",
+    },
     "standard": {
         "samples": 16,
         "max_bounces": 8,
         "denoise_prefilter": "Fast",
         "denoise_quality": "Balanced",
+        "denoise_light_quality": "Fast",
     },
-    "high": {"samples": 128, "max_bounces": 12, "denoise_prefilter": "Accurate", "denoise_quality": "High"},
+    "high": {
+        "samples": 128,
+        "max_bounces": 12,
+        "denoise_prefilter": "Accurate",
+        "denoise_quality": "High",
+        "denoise_light_quality": "High",
+    },
 }
 """Quality presets: Cycles samples per pixel, light-path bounces, and the OpenImageDenoise settings
-used (when `RenderSpec.denoise`) on the combined image and on the light layers. Prefiltering the
-combined image's albedo/normal guides "Accurate" costs more than 4 samples of path tracing and
-gave no better image than "Fast" (`benchmarks/bench_denoise.py`, docs/render.md), so draft and
-standard prefilter "Fast". `RenderSpec.samples` > 0 overrides the samples."""
+used (when `RenderSpec.denoise`): the guides' prefilter and the quality of the combined image's
+pass, and the quality of the two light layers' passes. Prefiltering the combined image's
+albedo/normal guides "Accurate" costs more than 4 samples of path tracing and gave no better image
+than "Fast" (`benchmarks/bench_denoise.py`, docs/render.md), so draft and standard prefilter
+"Fast". Standard denoises the light layers at "Fast": a re-skinned hand (the compositor's skin
+swap, which reads them) came out as good as with "Balanced" for less CPU (docs/render.md).
+`RenderSpec.samples` > 0 overrides the samples."""
+
+LIGHT_QUALITIES = ("None", "Fast", "Balanced", "High")
+"""`denoise_light_quality`'s values: OIDN's qualities, or "None" (the light layers as rendered)."""
 
 DEPTH_VIEWS = ("shaded", "geometry")
 """`RenderSpec.depth_view`'s choices."""
@@ -234,6 +253,9 @@ class RenderSpec:
     denoise_prefilter: str = field(default="", metadata=dict(choices=("", "None", "Fast", "Accurate")))
     """"" = the preset's; else OIDN's guide prefilter for every denoise pass (benchmarks/bench_denoise.py
     measures what each costs and keeps)."""
+    denoise_light_quality: str = field(default="", metadata=dict(choices=("", *LIGHT_QUALITIES)))
+    """"" = the preset's; else OIDN's quality for the diffuse and glossy light layers' passes, or
+    "None": those layers as rendered (the combined image is still denoised)."""
     engine: str = field(default="cycles", metadata=dict(choices=("cycles",)))
     device: str = field(default="auto", metadata=dict(choices=("auto", "cpu", "gpu")))
     threads: int = field(default=0, metadata=dict(min=0, max=1024))
@@ -279,14 +301,16 @@ class RenderSpec:
         return {"samples": self.resolved_samples(), "max_bounces": PRESETS[self.preset]["max_bounces"]}
 
     def denoise_settings(self) -> dict | None:
-        """The OIDN settings of every denoise pass (None: no denoising): the preset's, with the
-        prefilter overridden where `denoise_prefilter` is set."""
+        """The OIDN settings of the denoise passes (None: no denoising): the preset's, with the
+        prefilter and the light layers' quality overridden where `denoise_prefilter` and
+        `denoise_light_quality` are set."""
         if not self.denoise:
             return None
-        return {
-            **PRESETS[self.preset],
-            **({"denoise_prefilter": self.denoise_prefilter} if self.denoise_prefilter else {}),
+        overrides = {
+            "denoise_prefilter": self.denoise_prefilter,
+            "denoise_light_quality": self.denoise_light_quality,
         }
+        return {**PRESETS[self.preset], **{k: v for k, v in overrides.items() if v}}
 
 
 @dataclass

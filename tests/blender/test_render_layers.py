@@ -158,3 +158,68 @@ def test_raw_preview_background_is_synthhands_green(tmp_path):
     relative = diff.mean() / layers["combined"][covered].mean()
     print(f"denoised recombination: mean relative difference {relative:.3f}")
     assert relative < 0.15  # measured 0.08-0.10 at draft (docs/render.md)
+
+
+def _high_pass_noise(img: np.ndarray, where: np.ndarray) -> float:
+    """RMS of `img` (h, w, 3) less its 3x3 mean, over the `where` pixels away from the border."""
+    import cv2
+
+    detail = img - cv2.blur(img, (3, 3), borderType=cv2.BORDER_REFLECT)
+    inner = cv2.erode(where.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    return float(np.sqrt(np.mean(detail[inner] ** 2)))
+
+
+def test_light_layers_take_their_own_denoise_setting(tmp_path):
+    layers = {}
+    for quality in ("", "None"):  # the preset's, then the light layers as rendered
+        folder = tmp_path / (quality or "preset")
+        folder.mkdir()
+        spec = plane_spec(folder, denoise=True)
+        spec.render.denoise_light_quality = quality
+        layers[quality] = render(spec, folder)
+    covered = layers[""]["alpha"] > 0.999
+    light = {q: _high_pass_noise(L["diffuse_light"], covered) for q, L in layers.items()}
+    combined = {q: _high_pass_noise(L["combined"], covered) for q, L in layers.items()}
+    print(f"high-pass RMS of the diffuse light {light}, of the combined image {combined}")
+    assert light["None"] > 3 * light[""]  # 4 samples undenoised against denoised
+    assert combined["None"] < 1.5 * combined[""]  # the combined image is denoised either way
+
+
+GRAPH_SCRIPT = r"""
+import json, sys
+import bpy
+from blender_scenes.compositor import Outputs, enable_passes
+from generator.scene.spec import RenderSpec
+spec = RenderSpec(preset=sys.argv[1], denoise_light_quality=sys.argv[2])
+bpy.context.scene.render.engine = "CYCLES"
+enable_passes(bpy.context.view_layer)
+out = Outputs(bpy.context.scene, denoise=spec.denoise_settings(), exr_half=True, raw_preview=False)
+nodes = [n for n in out.nt.nodes if n.bl_idname == "CompositorNodeDenoise"]
+kinds = ["combined" if n.inputs["Albedo"].is_linked else "light" for n in nodes]
+print("RESULT" + json.dumps(sorted((k, n.inputs["Quality"].default_value) for k, n in zip(kinds, nodes))))
+"""
+
+
+@pytest.mark.parametrize(
+    "preset, light, want",
+    [
+        ("standard", "", [["combined", "Balanced"], ["light", "Fast"], ["light", "Fast"]]),
+        ("standard", "Balanced", [["combined", "Balanced"], ["light", "Balanced"], ["light", "Balanced"]]),
+        ("high", "", [["combined", "High"], ["light", "High"], ["light", "High"]]),
+        ("draft", "None", [["combined", "Fast"]]),
+    ],
+)
+def test_denoise_graph_takes_each_passes_quality(preset, light, want):
+    import json
+    import subprocess
+    import sys
+
+    from generator.render.launcher import REPO, job_environment
+
+    proc = subprocess.run(
+        [sys.executable, "-c", GRAPH_SCRIPT, preset, light],
+        cwd=REPO, env=job_environment(), capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    line = next(x for x in proc.stdout.splitlines() if x.startswith("RESULT"))
+    assert json.loads(line[len("RESULT") :]) == want

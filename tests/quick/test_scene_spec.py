@@ -127,3 +127,15 @@ def test_denoise_prefilter_overrides_only_the_prefilter():
     data["render"]["denoise_prefilter"] = "Best"
     with pytest.raises(ConfigError, match=r"render\.denoise_prefilter"):
         spec_from_dict(data)
+
+
+def test_denoise_light_quality_overrides_only_the_light_layers():
+    data = spec_to_dict(make_spec())
+    settings = spec_from_dict(data).render.denoise_settings()
+    assert (settings["denoise_quality"], settings["denoise_light_quality"]) == ("Balanced", "Fast")
+    data["render"]["denoise_light_quality"] = "None"
+    settings = spec_from_dict(data).render.denoise_settings()
+    assert (settings["denoise_quality"], settings["denoise_light_quality"]) == ("Balanced", "None")
+    data["render"]["denoise_light_quality"] = "Accurate"  # a prefilter, not a quality
+    with pytest.raises(ConfigError, match=r"render\.denoise_light_quality"):
+        spec_from_dict(data)
