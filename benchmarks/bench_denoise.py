@@ -14,13 +14,23 @@ at `--reference` samples without denoising as the reference, and in these varian
 - denoised at 4, 8 and 12 samples, and with the guides' other prefilters (Accurate, Fast, None
   but the preset's; `render.denoise_prefilter`): the cheaper settings searched;
 - the full frame (`render.crop: false`);
+- the light layers denoised at another quality than the preset's, or not at all
+  (`render.denoise_light_quality`): only the re-skinned hand (below) sees those layers;
 - `--against REV`: the render job of git revision REV on the same spec (what the standard preset
   cost and gave there), run first and once more last so that machine load hits it like the rest.
+
+And what one light layer's denoise pass costs at each quality on a full frame of that size
+(`benchmarks/denoise_pass.py`: Blender's Denoise node timed on its own, interleaved repeats).
 
 Per variant: CPU-s per render (the median over every render but each job's first, which also loads
 kernels and builds the BVH) and the PSNR of the combined image against the reference, on the hand's
 pixels and on all rendered pixels (linear values clipped to [0, 1], the MSE pooled over renders).
-Prints `FIGURE name value unit` lines for make bench.
+And the PSNR of the re-skinned hand, what a build's networks see of it: every skin of the asset
+catalogue swapped onto the render by the compositor (`generator.compositing.skin_sheet.swapped`:
+the skin swap reads the combined image and the light layers; the camera's white balance and
+exposure, no other augmentation), 8-bit sRGB against the same swap onto the reference, MSE pooled
+over the hand's pixels of every render and skin. Prints `FIGURE name value unit` lines for make
+bench.
 """
 
 from __future__ import annotations
@@ -28,6 +38,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import statistics
 import subprocess
 import sys
@@ -43,7 +54,9 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from bench_render import render_timings  # noqa: E402
 from revisions import export  # noqa: E402
 
+from generator.compositing.skin_sheet import swapped  # noqa: E402
 from generator.dataset.colorspace import encode_srgb8  # noqa: E402
+from generator.dataset.layers import validate_layers  # noqa: E402
 from generator.render.demo import demo_spec  # noqa: E402
 from generator.render.exr import read_layers  # noqa: E402
 from generator.render.launcher import blender_command, job_environment, run_render_job  # noqa: E402
@@ -54,6 +67,11 @@ CHEAPER = (4, 8, 12)
 """Denoised sample counts below the standard preset's 16: the cheaper settings searched."""
 PREFILTERS = tuple(p for p in ("Accurate", "Fast", "None") if p != PRESETS["standard"]["denoise_prefilter"])
 """OIDN guide prefilters other than the standard preset's."""
+LIGHT_QUALITIES = tuple(
+    q for q in ("None", "Fast", "Balanced") if q != PRESETS["standard"]["denoise_light_quality"]
+)
+"""The light layers' denoising other than the standard preset's ("None": not denoised)."""
+ASSETS = Path.home() / ".cache" / "synthhands" / "assets"
 
 
 def figure(name: str, value: float, unit: str) -> None:
@@ -83,7 +101,8 @@ class Run:
         folder = self.tmp / name
         spec = self.spec(folder)
         d = spec_to_dict(spec)
-        d["render"].pop("crop", None)  # fields the old tree may not know keep their old default
+        for key in ("crop", "denoise_light_quality"):  # fields the old tree may not know: its default
+            d["render"].pop(key, None)
         (folder / "spec.json").write_text(json.dumps(d))
         env = job_environment()
         env["PYTHONPATH"] = str(self.old_tree)
@@ -112,6 +131,33 @@ def psnr(images: list[dict], references: list[dict], mask_of) -> float:
         d = np.clip(img["combined"][m], 0, 1).astype(np.float64) - np.clip(ref["combined"][m], 0, 1)
         err, n = err + float(np.sum(d**2)), n + d.size
     return 10 * math.log10(n / err) if err > 0 else float("inf")
+
+
+def catalogue_skins(assets: Path = ASSETS) -> list[Path]:
+    """The asset catalogue's skin images (`synthhands assets build` when it is missing)."""
+    if not (assets / "skin").is_dir():
+        subprocess.run([str(Path(sys.executable).with_name("synthhands")), "assets", "build"], check=True)
+    return sorted(p for p in (assets / "skin").iterdir() if p.suffix == ".png")
+
+
+class Reskinned:
+    """PSNR of the re-skinned hand: `skins` swapped onto each render and onto its reference."""
+
+    def __init__(self, references: list[dict], skins: list[Path]):
+        self.skins = skins
+        self.masks = [hand(r) for r in references]
+        self.truth = [self._swaps(r, m) for r, m in zip(references, self.masks)]
+
+    def _swaps(self, layers: dict, mask: np.ndarray) -> list[np.ndarray]:
+        checked = validate_layers(dict(layers))
+        return [swapped(checked, skin)[mask].astype(np.float64) for skin in self.skins]
+
+    def psnr(self, images: list[dict]) -> float:
+        err, n = 0.0, 0
+        for img, mask, truth in zip(images, self.masks, self.truth):
+            for got, want in zip(self._swaps(img, mask), truth):
+                err, n = err + float(np.sum((got - want) ** 2)), n + got.size
+        return 10 * math.log10(255.0**2 * n / err) if err > 0 else float("inf")
 
 
 def hand(layers: dict) -> np.ndarray:
@@ -145,6 +191,21 @@ def _saver(folder: Path | None, res):
     return save
 
 
+def pass_costs(res, repeats: int) -> None:
+    """Print (and FIGURE) the CPU-s of one light-layer denoise pass per quality at `res`."""
+    script = REPO / "benchmarks" / "denoise_pass.py"
+    args = [sys.executable, str(script), *map(str, res), f"--repeats={repeats}"]
+    proc = subprocess.run(args, capture_output=True, text=True, check=True)
+    tag = f"{res[0]}x{res[1]}"
+    cost = {}
+    for quality, median, lo, hi in re.findall(r"^PASS (\S+) (\S+) (\S+) (\S+)$", proc.stdout, re.M):
+        cost[quality] = float(median)
+        print(f"one light-layer denoise pass, {tag} full frame, {quality}: {median} CPU-s ({lo}-{hi})")
+        figure(f"denoise_light_pass_{quality.lower()}_{tag}_cpu_s", float(median), "s")
+    print(f"two light layers at Fast instead of Balanced: {2 * (cost['Balanced'] - cost['Fast']):.3f} CPU-s "
+          f"less per full {tag} frame")  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--resolution", type=int, nargs=2, default=(320, 240))
@@ -168,41 +229,53 @@ def main(argv: list[str] | None = None) -> int:
         hand_px = sum(int(hand(r).sum()) for r in ref)
         print(f"{tag}, {frames} frames x {len(cameras)} cameras ({', '.join(cameras)}), reference "
               f"{ref_samples} samples undenoised, {hand_px} hand pixels")  # fmt: skip
-        results: dict[str, tuple[float, float, float]] = {}
+        reskinned = Reskinned(ref, catalogue_skins())
+        results: dict[str, tuple[float, float, float, float]] = {}
 
-        def measure(name: str, cpu: list[float], layers: list[dict]) -> tuple[float, float, float]:
+        def measure(name: str, cpu: list[float], layers: list[dict]) -> tuple[float, ...]:
             t = statistics.median(cpu)
-            results[name] = (t, psnr(layers, ref, hand), psnr(layers, ref, rendered))
+            results[name] = (t, psnr(layers, ref, hand), psnr(layers, ref, rendered), reskinned.psnr(layers))
             save(name, layers)
             return results[name]
 
         old_cpu, old = run.render_old("against_first") if a.against else ([], None)
-        t_std, p_std, q_std = measure("standard", *run.render("standard"))
+        t_std, p_std, q_std, r_std = measure("standard", *run.render("standard"))
         for s in UNDENOISED:
             measure(f"undenoised_{s}", *run.render(f"raw{s}", samples=s, denoise=False))
         for prefilter in PREFILTERS:
             layers = run.render(f"pre{prefilter}", denoise_prefilter=prefilter)
             measure(f"prefilter_{prefilter.lower()}", *layers)
+        for quality in LIGHT_QUALITIES:
+            layers = run.render(f"light{quality}", denoise_light_quality=quality)
+            measure(f"light_{quality.lower()}", *layers)
         for s in CHEAPER:
             measure(f"denoised_{s}", *run.render(f"den{s}", samples=s))
         measure("full_frame", *run.render("full", crop=False))
         if a.against:
             more, _ = run.render_old("against_last")
             measure(f"against_{a.against}", old_cpu + more, old)
-        for name, (t, ph, pr) in results.items():
+        print(f"{len(reskinned.skins)} skins swapped onto every render for the re-skinned hand")
+        for name, (t, ph, pr, rs) in results.items():
             print(f"{name:>22}: {t:6.2f} CPU-s per render ({t / t_std:.2f}x standard), PSNR {ph:.2f} dB "
                   f"on the hand ({ph - p_std:+.2f}), {pr:.2f} dB on all rendered pixels "
-                  f"({pr - q_std:+.2f})")  # fmt: skip
+                  f"({pr - q_std:+.2f}), {rs:.2f} dB on the re-skinned hand ({rs - r_std:+.2f})")  # fmt: skip
             figure(f"denoise_{name}_{tag}_cpu_s", t, "s")
             figure(f"denoise_{name}_{tag}_psnr_hand", ph, "dB")
             figure(f"denoise_{name}_{tag}_psnr_rendered", pr, "dB")
-        points = sorted((results[f"undenoised_{s}"][0], results[f"undenoised_{s}"][1]) for s in UNDENOISED)
-        p_same = at_time(points, t_std)
-        verdict = "pays for itself" if p_std > p_same else "does NOT pay for itself"
-        print(f"at the standard preset's {t_std:.2f} CPU-s an undenoised render reaches {p_same:.2f} dB "
-              f"on the hand: the denoiser {verdict} ({p_std - p_same:+.2f} dB)")  # fmt: skip
-        figure(f"denoise_undenoised_same_cpu_{tag}_psnr", p_same, "dB")
-        figure(f"denoise_gain_{tag}", p_std - p_same, "dB (target >= 0: the denoiser pays for itself)")
+            figure(f"denoise_{name}_{tag}_psnr_reskinned", rs, "dB")
+        for column, what, key in ((1, "hand", ""), (3, "re-skinned hand", "_reskinned")):
+            points = sorted(
+                (results[f"undenoised_{s}"][0], results[f"undenoised_{s}"][column]) for s in UNDENOISED
+            )
+            p_same, p_ours = at_time(points, t_std), results["standard"][column]
+            verdict = "pays for itself" if p_ours > p_same else "does NOT pay for itself"
+            print(f"at the standard preset's {t_std:.2f} CPU-s an undenoised render reaches {p_same:.2f} dB "
+                  f"on the {what}: the denoiser {verdict} ({p_ours - p_same:+.2f} dB)")  # fmt: skip
+            figure(f"denoise_undenoised_same_cpu_{tag}_psnr{key}", p_same, "dB")
+            figure(
+                f"denoise_gain_{tag}{key}", p_ours - p_same, "dB (target >= 0: the denoiser pays for itself)"
+            )
+    pass_costs(res, 4 if a.quick else 10)
     return 0
 
 
