@@ -1,5 +1,6 @@
 """CPU-s of one OpenImageDenoise pass in Blender's compositor, per quality, as the render job
-denoises a light layer (HDR, the normal as the only guide, prefilter Fast):
+denoises a light layer (its own Denoise node, `blender_scenes.compositor._denoise`: HDR, the
+normal as the only guide, prefilter Fast):
 
     python benchmarks/denoise_pass.py [W H] [--repeats N]
 
@@ -19,6 +20,8 @@ import time
 
 import bpy
 import numpy as np
+
+from blender_scenes.compositor import _denoise
 
 QUALITIES = ("Fast", "Balanced")
 
@@ -40,19 +43,16 @@ def _graph(scene, w: int, h: int, out_dir: str):
     scene.compositing_node_group = nt
     light, normal = nt.nodes.new("CompositorNodeImage"), nt.nodes.new("CompositorNodeImage")
     light.image, normal.image = _image("light", rng.gamma(2.0, 0.3, (h, w, 3))), _image("normal", n)
-    dn = nt.nodes.new("CompositorNodeDenoise")
-    nt.links.new(light.outputs["Image"], dn.inputs["Image"])
-    nt.links.new(normal.outputs["Image"], dn.inputs["Normal"])
-    dn.inputs["HDR"].default_value = True
-    dn.inputs["Prefilter"].default_value = "Fast"
+    settings = {"denoise_prefilter": "Fast", "denoise_quality": QUALITIES[0]}
+    denoised = _denoise(nt, light.outputs["Image"], None, normal.outputs["Image"], settings)
     out = nt.nodes.new("CompositorNodeOutputFile")
     out.directory, out.file_name = out_dir, "x"
     out.format.media_type = "MULTI_LAYER_IMAGE"
     out.format.file_format = "OPEN_EXR_MULTILAYER"
     out.file_output_items.clear()
     out.file_output_items.new("RGBA", "light")
-    nt.links.new(dn.outputs["Image"], out.inputs["light"])
-    return dn
+    nt.links.new(denoised, out.inputs["light"])
+    return denoised.node
 
 
 def main() -> None:
