@@ -54,24 +54,24 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from bench_render import render_timings  # noqa: E402
 from revisions import export  # noqa: E402
 
-from generator.compositing.skin_sheet import swapped  # noqa: E402
+from generator.compositing.skin_sheet import catalogue_skins, swapped  # noqa: E402
 from generator.dataset.colorspace import encode_srgb8  # noqa: E402
 from generator.dataset.layers import validate_layers  # noqa: E402
 from generator.render.demo import demo_spec  # noqa: E402
 from generator.render.exr import read_layers  # noqa: E402
 from generator.render.launcher import blender_command, job_environment, run_render_job  # noqa: E402
-from generator.scene.spec import PRESETS, save_spec, spec_to_dict  # noqa: E402
+from generator.scene.spec import LIGHT_QUALITIES, PRESETS, save_spec, spec_to_dict  # noqa: E402
 
 UNDENOISED = (16, 32, 64, 128)
 CHEAPER = (4, 8, 12)
 """Denoised sample counts below the standard preset's 16: the cheaper settings searched."""
 PREFILTERS = tuple(p for p in ("Accurate", "Fast", "None") if p != PRESETS["standard"]["denoise_prefilter"])
 """OIDN guide prefilters other than the standard preset's."""
-LIGHT_QUALITIES = tuple(
-    q for q in ("None", "Fast", "Balanced") if q != PRESETS["standard"]["denoise_light_quality"]
+LIGHT_VARIANTS = tuple(
+    q for q in LIGHT_QUALITIES if q not in ("High", PRESETS["standard"]["denoise_light_quality"])
 )
-"""The light layers' denoising other than the standard preset's ("None": not denoised)."""
-ASSETS = Path.home() / ".cache" / "synthhands" / "assets"
+"""The light layers' denoising other than the standard preset's, but for the dearer "High"
+("None": not denoised)."""
 
 
 def figure(name: str, value: float, unit: str) -> None:
@@ -133,17 +133,10 @@ def psnr(images: list[dict], references: list[dict], mask_of) -> float:
     return 10 * math.log10(n / err) if err > 0 else float("inf")
 
 
-def catalogue_skins(assets: Path = ASSETS) -> list[Path]:
-    """The asset catalogue's skin images (`synthhands assets build` when it is missing)."""
-    if not (assets / "skin").is_dir():
-        subprocess.run([str(Path(sys.executable).with_name("synthhands")), "assets", "build"], check=True)
-    return sorted(p for p in (assets / "skin").iterdir() if p.suffix == ".png")
-
-
 class Reskinned:
     """PSNR of the re-skinned hand: `skins` swapped onto each render and onto its reference."""
 
-    def __init__(self, references: list[dict], skins: list[Path]):
+    def __init__(self, references: list[dict], skins: list[str]):
         self.skins = skins
         self.masks = [hand(r) for r in references]
         self.truth = [self._swaps(r, m) for r, m in zip(references, self.masks)]
@@ -229,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
         hand_px = sum(int(hand(r).sum()) for r in ref)
         print(f"{tag}, {frames} frames x {len(cameras)} cameras ({', '.join(cameras)}), reference "
               f"{ref_samples} samples undenoised, {hand_px} hand pixels")  # fmt: skip
-        reskinned = Reskinned(ref, catalogue_skins())
+        reskinned = Reskinned(ref, list(catalogue_skins().values()))
         results: dict[str, tuple[float, float, float, float]] = {}
 
         def measure(name: str, cpu: list[float], layers: list[dict]) -> tuple[float, ...]:
@@ -245,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
         for prefilter in PREFILTERS:
             layers = run.render(f"pre{prefilter}", denoise_prefilter=prefilter)
             measure(f"prefilter_{prefilter.lower()}", *layers)
-        for quality in LIGHT_QUALITIES:
+        for quality in LIGHT_VARIANTS:
             layers = run.render(f"light{quality}", denoise_light_quality=quality)
             measure(f"light_{quality.lower()}", *layers)
         for s in CHEAPER:

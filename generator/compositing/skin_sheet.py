@@ -28,6 +28,17 @@ TILE = 224
 CAMERA = "head_centre"
 
 
+def catalogue_skins() -> dict[str, str]:
+    """The asset catalogue's skins, id -> image path, in id order (built where missing)."""
+    from generator.assets import AssetStore
+
+    store = AssetStore()
+    skins = sorted(store.ids("skin"))
+    if store.missing(skins):
+        store.build(store.missing(skins))
+    return {s: str(store.path(s)) for s in skins}
+
+
 def sheet_config(skin: bool) -> CompositeConfig:
     """Only the skin swap and the camera's white balance / exposure (no jitter, blur or noise)."""
     return from_dict(CompositeConfig, {
@@ -91,13 +102,8 @@ def skin_sheet(out: str | Path, work: str | Path, hdris=("studio", "courtyard", 
                resolution=(640, 480), preset: str = "standard") -> dict:  # fmt: skip
     """Write the sheet (rows: lights, columns: skins) to `out`; returns {tone: swap_check} for
     the darkest tone of each bank family under the first light."""
-    from generator.assets import AssetStore
-
-    store = AssetStore()
-    skins = sorted(store.ids("skin"))
-    if store.missing(skins):
-        store.build(store.missing(skins))
-    paths = {s: str(store.path(s)) for s in skins}
+    paths = catalogue_skins()
+    skins = list(paths)
     darkest = [s for s in skins if s.endswith("-5")]
     rows, checks = [], {}
     for hdri in hdris:
