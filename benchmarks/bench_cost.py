@@ -19,11 +19,21 @@ over 200 samples instead of `--frames` x 5.
 `--against REV`: the same builds with git revision REV (exported to a temporary folder), in the
 same run, so that the before/after ratio comes from one machine state. Prints `FIGURE name value
 unit` lines for `make bench`.
+
+`--against REV --concurrent [--rounds N]`: the ratio only, measured so that the host's drift
+cancels. On a shared host the CPU-s of one and the same build moved by up to 50 % between builds
+run minutes apart, which hides a 5-10 % change in builds run one after the other. Here the two
+trees' builds (colour camera rendered, `render.threads: 1`) run at the same time, each pinned to
+one CPU, so whatever slows the host slows both; the CPUs are swapped every round so that a slower
+CPU hits both alike. Each build's CPU-s are its process tree's (`wait4`). Per round the ratio of
+CPU-s per sample, then the geometric mean over rounds and their range. `--against HEAD` gives the
+method's own spread (the same code on both sides).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import re
 import resource
@@ -77,6 +87,53 @@ def build(tree: Path, cfg: Path, out: Path) -> tuple[float, float]:
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
+def start_build(tree: Path, cfg: Path, out: Path, cpu: int) -> subprocess.Popen:
+    """`synthhands build` from code tree `tree` started on CPU `cpu` alone (its whole process tree
+    inherits the affinity); its output goes to `out`.log."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    log = open(f"{out}.log", "w")  # a file, not a pipe: `wait4` reaps it without reading pipes
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    with log:
+        return subprocess.Popen(
+            [sys.executable, "-m", "synthhands", "build", str(cfg), "--out", str(out), "--workers", "1"],
+            cwd=tree, env=env, stdout=log, stderr=subprocess.STDOUT,
+            preexec_fn=lambda: os.sched_setaffinity(0, {cpu}),
+        )  # fmt: skip
+
+
+def finish_build(proc: subprocess.Popen, out: Path) -> float:
+    """CPU-s of a build's whole process tree (it and every descendant it reaped), once it ends."""
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        tail = Path(f"{out}.log").read_text()[-3000:]
+        sys.exit(f"build into {out} failed (exit {proc.returncode}):\n{tail}")
+    return usage.ru_utime + usage.ru_stime
+
+
+def concurrent(trees: dict[str, Path], tmp: Path, frames: int, rounds: int) -> list[float]:
+    """Per round, this tree's CPU-s per sample over the other tree's, their builds run at the same
+    time on one CPU each (swapped every round)."""
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) < 2:
+        sys.exit("--concurrent needs two CPUs")
+    cfg = tmp / "cost_concurrent.yaml"
+    c = config(frames, True)
+    c["render"]["threads"] = 1
+    cfg.write_text(yaml.safe_dump(c))
+    samples = 2 * frames * len(CAMERAS)
+    (mine, theirs), ratios = trees.items(), []
+    for r in range(rounds):
+        order = (cpus[0], cpus[1]) if r % 2 == 0 else (cpus[1], cpus[0])
+        outs = [tmp / f"concurrent{r}" / name for name in ("this", "against")]
+        procs = [start_build(tree, cfg, out, cpu) for (_, tree), out, cpu in zip((mine, theirs), outs, order)]
+        cpu_s = [finish_build(p, out) / samples for p, out in zip(procs, outs)]
+        ratios.append(cpu_s[0] / cpu_s[1])
+        print(f"round {r}: {mine[0]} on CPU {order[0]} {cpu_s[0]:.2f} CPU-s per sample, {theirs[0]} on "
+              f"CPU {order[1]} {cpu_s[1]:.2f}: {ratios[-1]:.3f}x", flush=True)  # fmt: skip
+    return ratios
+
+
 def job_overhead(out: Path) -> tuple[float, int]:
     """(CPU-s of the render jobs outside their renders, number of jobs) from the build's logs; the
     render logs name each render's CPU-s (`TIMING frame`) and the job's own (`TIMING job`)."""
@@ -120,7 +177,14 @@ def main() -> int:
     p.add_argument("--frames", type=int, default=4, help="frames per scene (2 scenes, 5 cameras)")
     p.add_argument("--against", metavar="REV", help="also build with git revision REV, in the same run")
     p.add_argument("--quick", action="store_true", help="2 frames per scene, colour camera rendered only")
+    p.add_argument("--concurrent", action="store_true",
+                   help="with --against: both builds at once, one CPU each; the ratio only")  # fmt: skip
+    p.add_argument("--rounds", type=int, default=2, help="rounds of --concurrent (CPUs swapped each round)")
     a = p.parse_args()
+    if a.concurrent and not a.against:
+        p.error("--concurrent needs --against REV")
+    if a.rounds < 1:
+        p.error("--rounds must be at least 1")
     frames = 2 if a.quick else a.frames
     colours = (True,) if a.quick else (True, False)
     subprocess.run([sys.executable, "-m", "synthhands", "assets", "build"], cwd=ROOT, check=True,
@@ -136,6 +200,16 @@ def main() -> int:
         warm.write_text(yaml.safe_dump(cheap))
         for i, tree in enumerate(trees.values()):  # each tree's own caches (numba's sit beside its code)
             build(tree, warm, tmp / f"warm{i}")
+        if a.concurrent:
+            ratios = concurrent(trees, tmp, frames, a.rounds)
+            mean = math.exp(sum(math.log(x) for x in ratios) / len(ratios))
+            spread = f"range {min(ratios):.3f}-{max(ratios):.3f}x"
+            print(f"this tree at {mean:.3f}x the CPU-s per sample of {a.against} (geometric mean of "
+                  f"{len(ratios)} concurrent rounds; {spread})")  # fmt: skip
+            print(f"FIGURE cost_concurrent_ratio {mean:.4f} x (this tree / {a.against})")
+            print(f"FIGURE cost_concurrent_ratio_min {min(ratios):.4f} x")
+            print(f"FIGURE cost_concurrent_ratio_max {max(ratios):.4f} x")
+            return 0
         results = {}
         for color_camera in colours:
             for label, tree in trees.items():  # interleaved: this tree, REV, per colour setting
