@@ -21,11 +21,9 @@ the build compares shard bytes):
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import re
-import zipfile
 from typing import TYPE_CHECKING
 
 import cv2
@@ -33,7 +31,7 @@ import numpy as np
 
 from generator.dataset._half import to_float16, to_float32
 from generator.dataset.layers import LayerError, framed_layers, validate_layers
-from generator.dataset.npz import NpzError, read_npz
+from generator.dataset.npz import NpzError, read_npz, write_npz
 
 if TYPE_CHECKING:  # the annotation module builds on this one
     from generator.dataset.annotation import Annotation
@@ -53,9 +51,6 @@ the time and 0.9x the bytes of the default strategy at level 3 on production com
 
 PNG_PARAMS = (cv2.IMWRITE_PNG_COMPRESSION, PNG_COMPRESSION, cv2.IMWRITE_PNG_STRATEGY, PNG_STRATEGY)
 """`cv2.imencode` parameters of every PNG."""
-
-ZIP_DATE = (1980, 1, 1, 0, 0, 0)
-"""Timestamp of every entry inside `layers.npz` (the earliest a zip can hold)."""
 
 KEY_PATTERN = re.compile(r"^[A-Za-z0-9_-]+(?:/[A-Za-z0-9_-]+)*$")
 
@@ -242,20 +237,12 @@ def _annotation_json(annotation: Annotation, key: str) -> bytes:
 
 
 def encode_npz(arrays: dict[str, np.ndarray], where: str = "?") -> bytes:
-    """Arrays -> `.npz` bytes (deflated, sorted entries, fixed timestamps; np.load reads it)."""
-    buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-        for name in sorted(arrays):
-            a = np.asarray(arrays[name])
-            if a.dtype == object:
-                raise SampleError(f"{where}: layer {name!r} has dtype object (not storable)")
-            npy = io.BytesIO()
-            np.lib.format.write_array(npy, np.ascontiguousarray(a), allow_pickle=False)
-            info = zipfile.ZipInfo(f"{name}.npy", date_time=ZIP_DATE)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            zf.writestr(info, npy.getvalue(), compresslevel=6)
-    return buf.getvalue()
+    """Arrays -> `.npz` bytes (deflated, sorted entries, fixed timestamps; np.load reads it;
+    `generator.dataset.npz.write_npz`)."""
+    try:
+        return write_npz({name: arrays[name] for name in sorted(arrays)})
+    except NpzError as err:
+        raise SampleError(f"{where}: {err}") from None
 
 
 def decode_npz(data: bytes, where: str = "?") -> dict[str, np.ndarray]:

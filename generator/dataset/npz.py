@@ -1,4 +1,4 @@
-"""`.npz` bytes -> arrays, with zlib-ng's inflate: the raw-layer samples' hot path.
+"""`.npz` bytes <-> arrays with zlib-ng's deflate and inflate: the raw-layer samples' hot path.
 
 A training loader that composites on the fly (`data.composite`) decodes two 640x480 `.npz`
 entries per sample; with the standard library's zlib that inflate was most of the loader's time
@@ -6,6 +6,13 @@ entries per sample; with the standard library's zlib that inflate was most of th
 gives the same bytes (inflate output is fixed by the stream), so the files stay plain `.npz` that
 `np.load` reads. The zip directory is read with `zipfile`; only each entry's data is inflated here,
 its CRC-32 checked as `zipfile` would.
+
+A build deflates both cameras' layers of every raw sample (`raw_layers: true`): with zlib at
+level 6 that was about 0.45 s of a production sample, zlib-ng deflates them at the same level in
+about 0.4x the time to as many bytes. `zipfile` only deflates through the standard library's zlib,
+so `write_npz` lays out the zip itself: a local header before each deflated entry, then the
+central directory (APPNOTE 4.3.7, 4.3.12, 4.3.16), with the fields `zipfile.ZipFile.writestr`
+writes, no zip64 (a sample's entries are megabytes).
 """
 
 from __future__ import annotations
@@ -25,8 +32,55 @@ _READ_HEADER = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.form
 _RAW_DEFLATE = -15  # wbits of a zip entry's headerless deflate stream
 
 
+_CENTRAL_HEADER = struct.Struct("<4s4B4HL2L5H2L")
+"""A central directory entry (APPNOTE 4.3.12), before its name."""
+_END_RECORD = struct.Struct("<4s4H2LH")
+"""The end of central directory record (APPNOTE 4.3.16)."""
+_DEFLATE_LEVEL = 6  # zlib's default, what `np.savez_compressed` uses
+_VERSION = 20  # needed to extract (deflate), and made by, as zipfile writes them
+_UNIX = 3  # "made by" host system: the external attributes are Unix modes
+_DOS_DATE_1980 = (1 << 5) | 1  # 1980-01-01 in DOS date format; time 00:00:00 is 0
+_MODE = 0o644 << 16  # -rw-r--r-- in the external attributes' high 16 bits
+_ZIP32_MAX = 0xFFFFFFFF
+
+
 class NpzError(ValueError):
     """The bytes are no readable `.npz`; the message names the entry."""
+
+
+def write_npz(arrays: dict[str, np.ndarray]) -> bytes:
+    """`.npz` bytes of `arrays` (name -> array, stored as `name.npy` in the given order, deflated
+    at level 6 by zlib-ng, every timestamp 1980-01-01 00:00, mode 0644), the same bytes for the same
+    arrays. Raises NpzError when an array holds Python objects or the archive would need zip64."""
+    out = io.BytesIO()
+    directory = []
+    for name, array in arrays.items():
+        a = np.asarray(array)
+        if a.dtype.hasobject:
+            raise NpzError(f"{name}.npy: holds Python objects (not storable without pickles)")
+        npy = io.BytesIO()
+        np.lib.format.write_array(npy, np.ascontiguousarray(a), allow_pickle=False)
+        body = npy.getbuffer()
+        deflate = zlib_ng.compressobj(_DEFLATE_LEVEL, zlib_ng.DEFLATED, _RAW_DEFLATE)
+        packed = deflate.compress(body) + deflate.flush()
+        offset, fname = out.tell(), f"{name}.npy".encode()
+        if max(len(body), len(packed), offset) > _ZIP32_MAX:
+            raise NpzError(f"{name}.npy: {len(body)} bytes at offset {offset} need zip64 (not written)")
+        fields = (0, zipfile.ZIP_DEFLATED, 0, _DOS_DATE_1980, zlib_ng.crc32(body), len(packed), len(body))
+        out.write(_LOCAL_HEADER.pack(_LOCAL_SIGNATURE, _VERSION, 0, *fields, len(fname), 0))
+        out.write(fname)
+        out.write(packed)
+        directory.append((fname, fields, offset))
+    start = out.tell()
+    for fname, fields, offset in directory:
+        out.write(_CENTRAL_HEADER.pack(b"PK\x01\x02", _VERSION, _UNIX, _VERSION, 0, *fields,
+                                       len(fname), 0, 0, 0, 0, _MODE, offset))  # fmt: skip
+        out.write(fname)
+    size = out.tell() - start
+    if start > _ZIP32_MAX or len(directory) > 0xFFFF:
+        raise NpzError(f"{len(directory)} entries, directory at offset {start}: need zip64 (not written)")
+    out.write(_END_RECORD.pack(b"PK\x05\x06", 0, 0, len(directory), len(directory), size, start, 0))
+    return out.getvalue()
 
 
 def read_npz(data: bytes) -> dict[str, np.ndarray]:

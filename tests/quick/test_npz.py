@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from generator.dataset.codec import encode_npz
-from generator.dataset.npz import NpzError, read_npz
+from generator.dataset.npz import NpzError, read_npz, write_npz
 
 
 def _arrays():
@@ -88,3 +88,63 @@ def test_a_directory_that_lies_about_the_size_is_refused_without_allocating_it()
     finally:
         tracemalloc.stop()
     assert peak < 2**26, f"{peak} bytes allocated for a {info.compress_size}-byte entry"
+
+
+def _zipfile_npz(arrays: dict, level: int) -> bytes:
+    """The same archive as `zipfile` writes it (the writer `write_npz` replaced), deflated by the
+    standard library's zlib at `level`."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for name, a in arrays.items():
+            npy = io.BytesIO()
+            np.lib.format.write_array(npy, np.ascontiguousarray(a), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, npy.getvalue(), compresslevel=level)
+    return buf.getvalue()
+
+
+_FIELDS = ("filename", "date_time", "compress_type", "external_attr", "internal_attr", "create_system",
+           "create_version", "extract_version", "flag_bits", "CRC", "file_size", "extra",
+           "comment")  # fmt: skip
+
+
+def test_write_npz_is_the_zip_that_zipfile_writes_and_np_load_reads():
+    arrays = {k: v for k, v in _arrays().items() if v.ndim}
+    data = write_npz(arrays)
+    zf = zipfile.ZipFile(io.BytesIO(data))
+    assert zf.testzip() is None  # every entry inflates to its CRC-32
+    want = zipfile.ZipFile(io.BytesIO(_zipfile_npz(arrays, 6))).infolist()
+    assert [[getattr(i, f) for f in _FIELDS] for i in zf.infolist()] == [
+        [getattr(i, f) for f in _FIELDS] for i in want
+    ]
+    assert [zf.read(i) for i in zf.infolist()] == [
+        zipfile.ZipFile(io.BytesIO(_zipfile_npz(arrays, 6))).read(i) for i in want
+    ]
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        assert z.files == list(arrays)  # in the order given
+        for k, v in arrays.items():
+            assert z[k].dtype == v.dtype and np.array_equal(z[k], v), k
+    assert write_npz(arrays) == data  # the same bytes every time (resumed builds repeat them)
+
+
+def test_write_npz_deflates_as_tightly_as_zlib_level_6():
+    """Render-like layers: smooth half floats with noise, a depth ramp, a mask. zlib-ng's level 6
+    gives 1.05x zlib's level-6 bytes on these (1.0003x on a production build's raw layers); its
+    level 1, faster and looser, 1.26x (1.24x on the build's), which would store the raw shards that
+    much larger."""
+    rng = np.random.default_rng(5)
+    ramp = np.linspace(0, 1, 320, dtype=np.float32)[None, :, None] * np.ones((240, 1, 3), np.float32)
+    arrays = {
+        "combined": (ramp + rng.normal(0, 0.02, ramp.shape)).astype(np.float16),
+        "depth": (0.4 + 0.1 * ramp[..., 0]).astype(np.float32),
+        "mask": ramp[..., 0] > 0.5,
+    }
+    ours, zlib6 = len(write_npz(arrays)), len(_zipfile_npz(arrays, 6))
+    assert abs(ours / zlib6 - 1) < 0.1, (ours, zlib6)
+
+
+def test_write_npz_refuses_objects_naming_the_entry():
+    with pytest.raises(NpzError, match="obj.npy.*objects"):
+        write_npz({"fine": np.zeros(3), "obj": np.array([{"x": 1}], dtype=object)})
