@@ -9,12 +9,14 @@ asset catalogue, as `bench_composite --production` makes them). Prints `FIGURE n
 lines for make bench.
 
 Raw-layer samples (`raw_layers: true`, what training's on-the-fly compositing decodes every
-epoch) are timed on the layers of a real render: the benchmarks' 640x480 demo frame
-(`benchmarks/real_render.py`: both cameras, the depth camera's view a geometry view, as builds
-render; rendered once into its cache), encoded with `codec.encode_raw_sample` and decoded with
-`decode_raw_sample` and `decode_raw_color_layers`, best of several rounds. `--raw-against REV`
-times git revision REV's codec on the same layers in the same run, rounds interleaved between two
-worker processes.
+epoch) are timed on the layers of real renders: the benchmarks' 640x480 demo frame from each of
+the five cameras (`benchmarks/real_render.py: real_views`: both SR300 cameras, the depth camera's
+view a geometry view, as builds render; rendered once into its cache), so that the figure is the
+mix of views a build encodes (the chest camera's raw sample is about twice head_centre's),
+encoded with `codec.encode_raw_sample` and decoded with `decode_raw_sample` and
+`decode_raw_color_layers`; per camera the best of several rounds, the figure their mean.
+`--raw-against REV` times git revision REV's codec on the same layers in the same run, rounds
+interleaved between two worker processes.
 """
 
 from __future__ import annotations
@@ -163,8 +165,9 @@ def png_production(n: int) -> None:
 
 
 def raw_worker(tree: str) -> None:
-    """Serve `N` lines on stdin: N encode + decode rounds of the real render's raw sample with the
-    codec of the code tree `tree`; print "encode_s decode_s bytes" (best round)."""
+    """Serve `N` lines on stdin: N encode + decode rounds of each camera's raw sample of the real
+    render with the codec of the code tree `tree`; print, per camera, "encode_s decode_s bytes"
+    (best round), all on one line."""
     import generator
     from generator.dataset import codec as c
     from generator.dataset.annotation import Annotation
@@ -175,28 +178,33 @@ def raw_worker(tree: str) -> None:
     from generator.render.exr import read_layers
 
     _heap.keep_freed_memory()  # as in a training loader, whose compositor sets it on first use
-    depth_exr, color_exr = _raw_fixture()
-    layers, color = validate_layers(read_layers(depth_exr)), validate_layers(read_layers(color_exr))
-    key = "bench/head_centre/00000000"
-    ann = Annotation.from_dict(json.loads(_stick_annotation_json(key)))
+    views = []
+    for depth_exr, color_exr in _raw_fixture():
+        key = f"bench/{depth_exr.parent.name}/00000000"
+        ann = Annotation.from_dict(json.loads(_stick_annotation_json(key)))
+        views.append(
+            (key, validate_layers(read_layers(depth_exr)), validate_layers(read_layers(color_exr)), ann)
+        )
     print("ready", flush=True)
     for line in sys.stdin:
-        best = [float("inf")] * 2
-        for _ in range(int(line)):
-            t0 = time.perf_counter()
-            sample = c.encode_raw_sample(key, layers, ann, color)
-            t1 = time.perf_counter()
-            c.decode_raw_sample(sample), c.decode_raw_color_layers(sample)
-            t2 = time.perf_counter()
-            best = [min(best[0], t1 - t0), min(best[1], t2 - t1)]
-        size = len(sample[c.RAW_LAYERS]) + len(sample[c.RAW_COLOR_LAYERS])
-        print(best[0], best[1], size, flush=True)
+        figures = []
+        for key, layers, color, ann in views:
+            best = [float("inf")] * 2
+            for _ in range(int(line)):
+                t0 = time.perf_counter()
+                sample = c.encode_raw_sample(key, layers, ann, color)
+                t1 = time.perf_counter()
+                c.decode_raw_sample(sample), c.decode_raw_color_layers(sample)
+                t2 = time.perf_counter()
+                best = [min(best[0], t1 - t0), min(best[1], t2 - t1)]
+            figures += [*best, len(sample[c.RAW_LAYERS]) + len(sample[c.RAW_COLOR_LAYERS])]
+        print(*figures, flush=True)
 
 
-def _raw_fixture() -> tuple[Path, Path]:
-    from real_render import real_render
+def _raw_fixture() -> list[tuple[Path, Path]]:
+    from real_render import real_views
 
-    return real_render(640, 480)
+    return real_views(640, 480)
 
 
 def _stick_annotation_json(key: str) -> bytes:
@@ -210,8 +218,9 @@ def _stick_annotation_json(key: str) -> bytes:
 
 
 def raw_layers(rounds: int, per_round: int, against: str | None) -> None:
-    """Encode and decode ms and bytes of the real render's raw sample, this tree (and `against`)."""
-    _raw_fixture()  # rendered once, before the workers time anything
+    """Encode and decode ms and bytes of the real render's raw samples (the mean over the five
+    cameras), this tree (and `against`)."""
+    cameras = [d.parent.name for d, _ in _raw_fixture()]  # rendered once, before the workers time anything
     root = str(Path(__file__).resolve().parent.parent)
     with tempfile.TemporaryDirectory() as tmp:
         trees = {"this tree": root}
@@ -223,19 +232,26 @@ def raw_layers(rounds: int, per_round: int, against: str | None) -> None:
         for name, proc in procs.items():
             if proc.stdout.readline().strip() != "ready":
                 raise SystemExit(f"the raw-layer worker for {name} failed to start")
-        best = {name: [float("inf"), float("inf"), 0] for name in trees}
+        best = {
+            name: np.full((len(cameras), 3), np.inf) for name in trees
+        }  # per camera: encode, decode, bytes
         for _ in range(rounds):
             for name, proc in procs.items():
                 proc.stdin.write(f"{per_round}\n")
                 proc.stdin.flush()
-                enc, dec, size = (float(x) for x in proc.stdout.readline().split())
-                best[name] = [min(best[name][0], enc), min(best[name][1], dec), int(size)]
+                got = np.array(proc.stdout.readline().split(), float).reshape(len(cameras), 3)
+                best[name] = np.minimum(best[name], got)
         for proc in procs.values():
             proc.stdin.close()
             proc.wait()
-    for name, (enc, dec, size) in best.items():
-        print(f"raw sample, 640x480 real render, both cameras ({name}): {size / 1e6:.2f} MB, "
+    for name, per_camera in best.items():
+        for camera, (enc, dec, size) in zip(cameras, per_camera):
+            print(f"raw sample, 640x480 real render, {camera}, both SR300 cameras ({name}): "
+                  f"{size / 1e6:.2f} MB, encode {enc * 1e3:.1f} ms, decode {dec * 1e3:.1f} ms")  # fmt: skip
+        enc, dec, size = per_camera.mean(axis=0)
+        print(f"raw sample, mean of the {len(cameras)} cameras ({name}): {size / 1e6:.2f} MB, "
               f"encode {enc * 1e3:.1f} ms, decode {dec * 1e3:.1f} ms")  # fmt: skip
+    best = {name: per_camera.mean(axis=0) for name, per_camera in best.items()}
     enc, dec, size = best["this tree"]
     print(f"FIGURE raw_sample_bytes_640x480 {size / 1e6:.3f} MB")
     print(f"FIGURE raw_sample_encode_640x480 {enc * 1e3:.1f} ms")

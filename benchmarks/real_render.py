@@ -15,13 +15,26 @@ def real_render(w: int, h: int, cache: Path = CACHE) -> tuple[Path, Path]:
     view as a geometry view) at w x h, as a production build renders it; rendered once into
     `cache` (a minute or two on 2 cores). Imports `generator` from whatever tree is first on the
     path (a benchmark's `--against` worker renders with its own)."""
+    return real_views(w, h, ("head_centre",), cache)[0]
+
+
+def real_views(
+    w: int, h: int, cameras: tuple[str, ...] | None = None, cache: Path = CACHE
+) -> list[tuple[Path, Path]]:
+    """`real_render` of the same frame from each of `cameras` (default: all five, the mix of
+    views a build renders: the chest camera sees about twice the hand and arm that head_centre
+    sees), in that order; rendered once per camera set."""
+    from generator.scene.cameras import CAMERA_NAMES
     from generator.scene.spec import view_stem
 
-    folder = cache / f"{w}x{h}-geometry"
-    depth = folder / "render" / "head_centre" / f"{view_stem(0)}.exr"
-    color = depth.with_name(f"{view_stem(0, color=True)}.exr")
-    if depth.is_file() and color.is_file():
-        return depth, color
+    cameras = tuple(cameras or CAMERA_NAMES)
+    folder = cache / (
+        f"{w}x{h}-geometry" if cameras == ("head_centre",) else f"{w}x{h}-geometry-{len(cameras)}"
+    )
+    views = [folder / "render" / c / f"{view_stem(0)}.exr" for c in cameras]
+    views = [(d, d.with_name(f"{view_stem(0, color=True)}.exr")) for d in views]
+    if all(d.is_file() and c.is_file() for d, c in views):
+        return views
     from generator.render.demo import demo_spec
     from generator.render.launcher import run_render_job
     from generator.scene.spec import save_spec
@@ -29,9 +42,10 @@ def real_render(w: int, h: int, cache: Path = CACHE) -> tuple[Path, Path]:
     folder.mkdir(parents=True, exist_ok=True)
     print(f"rendering the real-render fixture into {folder} (once) ...", flush=True)
     spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard",
-                     camera_names=("head_centre",), color_camera=True, depth_view="geometry")  # fmt: skip
+                     camera_names=cameras, color_camera=True, depth_view="geometry")  # fmt: skip
     run_render_job(save_spec(spec, folder / "spec.json"))
-    if not (depth.is_file() and color.is_file()):
+    missing = [str(p) for view in views for p in view if not p.is_file()]
+    if missing:
         found = [str(f) for f in sorted(Path(spec.output).rglob("*.exr"))]
-        raise RuntimeError(f"the render job wrote {found}, not {depth} and {color}")
-    return depth, color
+        raise RuntimeError(f"the render job wrote {found}, not {missing}")
+    return views
