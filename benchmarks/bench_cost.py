@@ -101,13 +101,10 @@ def start_build(tree: Path, cfg: Path, out: Path, cpu: int) -> subprocess.Popen:
         )  # fmt: skip
 
 
-def finish_build(proc: subprocess.Popen, out: Path) -> float:
+def finish_build(proc: subprocess.Popen) -> float:
     """CPU-s of a build's whole process tree (it and every descendant it reaped), once it ends."""
     _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
-    if proc.returncode != 0:
-        tail = Path(f"{out}.log").read_text()[-3000:]
-        sys.exit(f"build into {out} failed (exit {proc.returncode}):\n{tail}")
     return usage.ru_utime + usage.ru_stime
 
 
@@ -127,7 +124,11 @@ def concurrent(trees: dict[str, Path], tmp: Path, frames: int, rounds: int) -> l
         order = (cpus[0], cpus[1]) if r % 2 == 0 else (cpus[1], cpus[0])
         outs = [tmp / f"concurrent{r}" / name for name in ("this", "against")]
         procs = [start_build(tree, cfg, out, cpu) for (_, tree), out, cpu in zip((mine, theirs), outs, order)]
-        cpu_s = [finish_build(p, out) / samples for p, out in zip(procs, outs)]
+        cpu_s = [finish_build(p) / samples for p in procs]  # both waited for before either is judged
+        for proc, out in zip(procs, outs):
+            if proc.returncode != 0:
+                tail = Path(f"{out}.log").read_text()[-3000:]
+                sys.exit(f"build into {out} failed (exit {proc.returncode}):\n{tail}")
         ratios.append(cpu_s[0] / cpu_s[1])
         print(f"round {r}: {mine[0]} on CPU {order[0]} {cpu_s[0]:.2f} CPU-s per sample, {theirs[0]} on "
               f"CPU {order[1]} {cpu_s[1]:.2f}: {ratios[-1]:.3f}x", flush=True)  # fmt: skip
