@@ -42,6 +42,7 @@ _UNIX = 3  # "made by" host system: the external attributes are Unix modes
 _DOS_DATE_1980 = (1 << 5) | 1  # 1980-01-01 in DOS date format; time 00:00:00 is 0
 _MODE = 0o644 << 16  # -rw-r--r-- in the external attributes' high 16 bits
 _ZIP32_MAX = 0xFFFFFFFF
+_UTF8_NAME = 0x800  # general purpose flag bit 11: the name is UTF-8 (zipfile sets it for non-ASCII)
 
 
 class NpzError(ValueError):
@@ -64,9 +65,10 @@ def write_npz(arrays: dict[str, np.ndarray]) -> bytes:
         deflate = zlib_ng.compressobj(_DEFLATE_LEVEL, zlib_ng.DEFLATED, _RAW_DEFLATE)
         packed = deflate.compress(body) + deflate.flush()
         offset, fname = out.tell(), f"{name}.npy".encode()
+        flags = 0 if fname.isascii() else _UTF8_NAME
         if max(len(body), len(packed), offset) > _ZIP32_MAX:
             raise NpzError(f"{name}.npy: {len(body)} bytes at offset {offset} need zip64 (not written)")
-        fields = (0, zipfile.ZIP_DEFLATED, 0, _DOS_DATE_1980, zlib_ng.crc32(body), len(packed), len(body))
+        fields = (flags, zipfile.ZIP_DEFLATED, 0, _DOS_DATE_1980, zlib_ng.crc32(body), len(packed), len(body))
         out.write(_LOCAL_HEADER.pack(_LOCAL_SIGNATURE, _VERSION, 0, *fields, len(fname), 0))
         out.write(fname)
         out.write(packed)

@@ -112,6 +112,7 @@ _FIELDS = ("filename", "date_time", "compress_type", "external_attr", "internal_
 
 def test_write_npz_is_the_zip_that_zipfile_writes_and_np_load_reads():
     arrays = {k: v for k, v in _arrays().items() if v.ndim}
+    arrays["größe"] = np.arange(3)  # a non-ASCII name: flagged UTF-8, as zipfile does
     data = write_npz(arrays)
     zf = zipfile.ZipFile(io.BytesIO(data))
     assert zf.testzip() is None  # every entry inflates to its CRC-32
