@@ -8,11 +8,12 @@ gives the same bytes (inflate output is fixed by the stream), so the files stay 
 its CRC-32 checked as `zipfile` would.
 
 A build deflates both cameras' layers of every raw sample (`raw_layers: true`): with zlib at
-level 6 that was about 0.45 s of a production sample, zlib-ng deflates them at the same level in
-about 0.4x the time to as many bytes. `zipfile` only deflates through the standard library's zlib,
-so `write_npz` lays out the zip itself: a local header before each deflated entry, then the
-central directory (APPNOTE 4.3.7, 4.3.12, 4.3.16), with the fields `zipfile.ZipFile.writestr`
-writes, no zip64 (a sample's entries are megabytes).
+level 6 encoding one took 231 ms on average over the demo frame's five cameras, with zlib-ng at
+the same level 107 ms, to 1.001x the bytes (`benchmarks/bench_shards.py --only-raw`). `zipfile`
+only deflates through the standard library's zlib, so `write_npz` lays out the zip itself: a
+local header before each deflated entry, then the central directory (APPNOTE 4.3.7, 4.3.12,
+4.3.16), with the fields `zipfile.ZipFile.writestr` writes, no zip64 (a sample's entries are
+megabytes).
 """
 
 from __future__ import annotations
