@@ -4,9 +4,10 @@ Two figures, both printed by a plain run, with the targets (>= 200/s at 320x240,
 640x480, one core: OpenCV, BLAS and numba held to one thread):
 
 - production (`composite_production_*`), what a build's worker does per (frame, camera) with
-  `configs/synthhands.yaml` (`composites_per_render: 1`): one real Blender render of the demo
-  scene (hand gripping a can, head_centre camera, standard preset, the colour camera rendered
-  too and the depth camera's view as a geometry view, as builds do), rendered once into
+  `configs/synthhands.yaml` (`composites_per_render: 1`): real Blender renders of one frame of
+  the demo scene (hand gripping a can, standard preset, the colour camera rendered too and the
+  depth camera's view as a geometry view, as builds do) from each of the five cameras, sample s
+  taking camera s % 5 (the mix a build composites; `ProductionViews`), rendered once into
   ~/.cache/synthhands/bench_composite; the bank of the whole asset
   catalogue (`synthhands assets build`: 155 textures, 12 skins, 20 backgrounds), as
   `runner.make_bank` makes it; each sample validates both views afresh as the build's reader
@@ -56,7 +57,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--worker":
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
-from real_render import real_render  # noqa: E402
+from real_render import real_render, real_views  # noqa: E402
 from revisions import export, require_tree  # noqa: E402
 
 try:  # this tree's layout
@@ -91,19 +92,21 @@ class ProductionRender:
     """One real render as a build's worker meets it: the decoded EXRs of both cameras, the rig and
     the render's annotation (the labels are then read off each composite)."""
 
-    def __init__(self, w: int, h: int):
+    def __init__(self, w: int, h: int, exrs: tuple[Path, Path] | None = None):
+        """exrs: (depth-camera EXR, colour-camera EXR) of one view of the demo frame (default:
+        head_centre's, `real_render`)."""
         from generator.pipeline.annotate import camera_rig, sample_annotation
         from generator.render.exr import read_layers
         from generator.scene.spec import load_spec
 
-        depth_exr, color_exr = real_render(w, h)
+        depth_exr, color_exr = exrs or real_render(w, h)
         t0 = time.perf_counter()
         self.raw = read_layers(depth_exr)
         self.raw_color = read_layers(color_exr)
         self.read_s = (time.perf_counter() - t0) / 2
         self.views = [self._per_render(p, L) for p, L in ((depth_exr, self.raw), (color_exr, self.raw_color))]
         spec = load_spec(depth_exr.parents[2] / "spec.json")
-        cam = spec.cameras[0]
+        cam = next(c for c in spec.cameras if c.name == depth_exr.parent.name)
         self.rig = camera_rig(spec, cam)
         self.base = sample_annotation(
             spec, 0, cam.name, validate_layers(self.raw), key="bench", seed=0, sex="male"
@@ -162,6 +165,19 @@ class ProductionRender:
         return out
 
 
+class ProductionViews:
+    """The demo frame from each of the five cameras (`real_views`), sample `seed` composited from
+    view `seed % 5`: the mix of views a build composites (the chest camera's render covers about
+    twice the pixels of head_centre's, the cheapest view)."""
+
+    def __init__(self, w: int, h: int):
+        self.views = [ProductionRender(w, h, exrs) for exrs in real_views(w, h)]
+        self.read_s = sum(v.read_s for v in self.views) / len(self.views)
+
+    def sample(self, seed: int, bank: AugmentationBank, config=None, timings: dict | None = None) -> dict:
+        return self.views[seed % len(self.views)].sample(seed, bank, config, timings)
+
+
 def bench_production(w: int, h: int, bank: AugmentationBank, n: int, rounds: int, warm: int) -> dict:
     """Seconds per production sample (one composite per render, the catalogue bank), wall and CPU,
     best of `rounds` rounds of `n`, per compositor path (compiled kernels, numpy reference),
@@ -171,7 +187,7 @@ def bench_production(w: int, h: int, bank: AugmentationBank, n: int, rounds: int
     from generator.compositing._kernel import ENV
     from generator.dataset.codec import encode_png
 
-    render = ProductionRender(w, h)
+    render = ProductionViews(w, h)
     for s in range(warm):
         render.sample(10_000_000 + s, bank)
     best = {k: [float("inf"), float("inf")] for k in ("numba", "numpy")}
@@ -256,7 +272,7 @@ def worker(tree: str, mode: str) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         if mode == "production":
             bank = catalogue_bank()
-            renders = {size: ProductionRender(*size) for size in TARGETS}
+            renders = {size: ProductionViews(*size) for size in TARGETS}
             step = {size: (lambda s, r=r: r.sample(s, bank)) for size, r in renders.items()}
             warm = 160  # a worker past its first shard has decoded most of the catalogue
         else:
@@ -359,7 +375,7 @@ def production(n: int, rounds: int) -> None:
 
     try:  # the real render needs Blender (the bpy wheel) the first time
         for size in TARGETS:
-            real_render(*size)
+            real_views(*size)
     except Exception as err:  # noqa: BLE001 - any failure of the render job: say so, go on
         print(f"production figures skipped: no real render could be made ({err})")
         return
@@ -372,7 +388,7 @@ def production(n: int, rounds: int) -> None:
     for (w, h), target in TARGETS.items():
         os.environ[ENV] = "numba"
         t0 = time.perf_counter()
-        ProductionRender(w, h).sample(0, bank)  # the first sample: numba's compile (or cache load)
+        ProductionViews(w, h).sample(0, bank)  # the first sample: numba's compile (or cache load)
         first = time.perf_counter() - t0
         os.environ.pop(ENV)
         fill, nbytes = fill_time(bank, w, h)

@@ -12,7 +12,7 @@ Raw-layer samples (`raw_layers: true`, what training's on-the-fly compositing de
 epoch) are timed on the layers of real renders: the benchmarks' 640x480 demo frame from each of
 the five cameras (`benchmarks/real_render.py: real_views`: both SR300 cameras, the depth camera's
 view a geometry view, as builds render; rendered once into its cache), so that the figure is the
-mix of views a build encodes (the chest camera's raw sample is about twice head_centre's),
+mix of views a build encodes (the chest camera's raw sample is about three times head_centre's),
 encoded with `codec.encode_raw_sample` and decoded with `decode_raw_sample` and
 `decode_raw_color_layers`; per camera the best of several rounds, the figure their mean.
 `--raw-against REV` times git revision REV's codec on the same layers in the same run, rounds
@@ -154,12 +154,13 @@ def png_synthetic(n: int, width: int, height: int) -> None:
 
 
 def png_production(n: int) -> None:
-    """`png_settings` on production composites at 640x480: the real render of
-    `benchmarks/real_render.py` composited with the whole asset catalogue, as `bench_composite
-    --production` makes them (a new seed, so texture and background, per sample)."""
-    from bench_composite import ProductionRender, catalogue_bank
+    """`png_settings` on production composites at 640x480: the real renders of
+    `benchmarks/real_render.py` (the five cameras) composited with the whole asset catalogue, as
+    `bench_composite --production` makes them (a new seed, so texture and background, per
+    sample)."""
+    from bench_composite import ProductionViews, catalogue_bank
 
-    bank, render = catalogue_bank(), ProductionRender(640, 480)
+    bank, render = catalogue_bank(), ProductionViews(640, 480)
     images = [img for s in range(n) for img in _bgr(render.sample(s, bank))]
     png_settings("production_640x480", images)
 
