@@ -8,10 +8,11 @@ data-loader samples/s of one worker (one process preparing samples from 640x480 
 The on-the-fly-compositing loader figure (`halnet_composite_loader_*`): one worker prepares HALNet
 samples (`data.composite: true`, `FrameDataset(..., train=True)`) from a raw-layer shard whose every
 sample is stored as a build stores it (`generator.dataset.codec.encode_raw_sample`, so its layer
-dtypes and bytes, and the decode they cost the loader, are a build's): the layers of one real
-Blender render of the demo scene (hand gripping a can, both cameras, 640x480;
-`benchmarks/real_render.py`, rendered once into ~/.cache/synthhands/bench_composite), the
-annotations stick-hand ones, the bank the asset catalogue's.
+dtypes and bytes, and the decode they cost the loader, are a build's): the layers of real
+Blender renders of one frame of the demo scene (hand gripping a can, both SR300 cameras, 640x480)
+from each of the five cameras in turn (`benchmarks/real_render.py: real_views`, rendered once
+into ~/.cache/synthhands/bench_composite: the mix of views a build stores), the annotations
+stick-hand ones, the bank the asset catalogue's.
 Timed per sample after `--composite-warmup` untimed ones.
 
 `--against REV` times only that loader, in this tree and in git revision REV (exported into a
@@ -45,7 +46,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--loader-wor
 else:
     sys.path.insert(0, str(REPO))
 
-from real_render import real_render  # noqa: E402
+from real_render import real_views  # noqa: E402
 from revisions import export, require_tree  # noqa: E402
 
 from generator.config import from_dict  # noqa: E402
@@ -154,11 +155,12 @@ def asset_bank_folders() -> dict:
 def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str, int]:
     """A raw-layer shard data set of `samples` samples at 640x480, each stored as a build stores
     it (`encode_raw_sample`: the on-disk dtypes and layout of this process's `generator`). The
-    layers are one real Blender render of the demo scene (hand gripping a can: object, skin,
-    forearm and background stages all run; `real_render.real_render`), the annotations stick-hand ones
-    (the loader's cost does not depend on them). Falls back to the stick hands' own layers (no
-    object) if the render fails. Returns (root, where the layers came from, the bytes of the first
-    sample's layer entries: layers.npz + color_layers.npz)."""
+    layers are real Blender renders of one frame of the demo scene (hand gripping a can: object,
+    skin, forearm and background stages all run) from each of the five cameras, sample i taking
+    camera i % 5 (`real_render.real_views`: the mix of views a build stores), the annotations
+    stick-hand ones (the loader's cost does not depend on them). Falls back to the stick hands'
+    own layers (no object) if the render fails. Returns (root, where the layers came from, the
+    mean bytes of a sample's layer entries: layers.npz + color_layers.npz)."""
     from generator.dataset.annotation import Annotation
     from generator.dataset.codec import decode_annotation, encode_raw_sample
     from generator.dataset.layers import validate_layers
@@ -166,25 +168,27 @@ def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str, int]:
     from generator.render.exr import read_layers
     from training.data.stick_shards import make_sample
 
-    layers, source = None, "stick-hand layers (no object)"
+    views, source = [], "stick-hand layers (no object)"
     try:
-        depth_exr, color_exr = real_render(640, 480)
-        layers = validate_layers(read_layers(depth_exr))
-        color_layers = validate_layers(read_layers(color_exr))
-        source = "layers of a real render (both cameras)"
+        for depth_exr, color_exr in real_views(640, 480):
+            views.append((validate_layers(read_layers(depth_exr)), validate_layers(read_layers(color_exr))))
+        source = "layers of real renders (both SR300 cameras, the five views)"
     except Exception as err:  # noqa: BLE001 - report and fall back
         print(f"no real render layers ({err}); using stick-hand layers", flush=True)
+        views = []
     raw_bytes = 0
     with ShardWriter(root / RAW_DIR, "shard-000000") as writer:
         for i in range(samples):
             sample = make_sample(i, 0, 640, 480, raw=True)  # already a build's sample: stick layers
-            if layers is not None:  # the stick sample's annotation, the real render's layers
+            if views:  # the stick sample's annotation, a real render's layers
                 key = sample["__key__"]
                 annotation = Annotation.from_dict(decode_annotation(sample["json"], key))
+                layers, color_layers = views[i % len(views)]
                 sample = encode_raw_sample(key, layers, annotation, color_layers)
-            if i == 0:  # every entry but the annotation: what the layers cost on disk
-                raw_bytes = sum(len(v) for k, v in sample.items() if k not in ("__key__", "json"))
+            # every entry but the annotation: what the layers cost on disk
+            raw_bytes += sum(len(v) for k, v in sample.items() if k not in ("__key__", "json"))
             writer.write(sample)
+    raw_bytes //= max(samples, 1)
     write_manifest(root, {"generator": "bench_train", "samples": samples, "width": 640, "height": 480}, 0,
                    {"complete": True})  # fmt: skip
     return root, source, raw_bytes
@@ -206,8 +210,8 @@ def loader_worker(tree: str, bank_dirs: dict, warmup: int, raw_samples: int, thr
     """`--against`'s worker for the code tree `tree`: writes its raw shard with the tree's own codec,
     builds the compositing loader with the bank in `bank_dirs` (`asset_bank_folders`, given by the
     main process: the same asset files for both trees, whose manifest is not in an exported tree),
-    warms it up (`warmup` samples), prints `ready BYTES SOURCE` (BYTES: the first sample's layer
-    entries on disk), then serves lines `N` on stdin: times the next N samples and prints their
+    warms it up (`warmup` samples), prints `ready BYTES SOURCE` (BYTES: a sample's layer entries
+    on disk, the mean), then serves lines `N` on stdin: times the next N samples and prints their
     seconds as one line of N floats."""
     import generator
     import training
@@ -262,7 +266,7 @@ def against(rev: str, a: argparse.Namespace) -> None:
     from round to round, so that neither always follows the other's cache-warming or load."""
     rounds, n = (3, 8) if a.quick else (4, 16)
     try:  # once, here: the workers find it cached rather than both rendering it
-        real_render(640, 480)
+        real_views(640, 480)
     except Exception as err:  # noqa: BLE001 - the workers fall back to stick-hand layers
         print(f"no real render ({err}); the workers use stick-hand layers", flush=True)
     bank = json.dumps(asset_bank_folders())  # builds what is missing once, before the workers start
@@ -321,7 +325,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--full", action="store_true", help="the default numbers of passes")
     p.add_argument("--composite-samples", type=int, default=256, help="timed on-the-fly composites")
     p.add_argument("--composite-warmup", type=int, default=16, help="untimed composites first")
-    p.add_argument("--raw-samples", type=int, default=16, help="raw-layer samples in the shard")
+    p.add_argument("--raw-samples", type=int, default=20, help="raw samples in the shard (4 per view)")
     p.add_argument("--against", metavar="REV", help="only the compositing loader, this tree vs git REV")
     p.add_argument("--loader-worker", metavar="TREE", help=argparse.SUPPRESS)  # --against's workers
     p.add_argument("--bank", type=json.loads, help=argparse.SUPPRESS)  # their bank folders (JSON)
