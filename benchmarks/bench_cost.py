@@ -36,7 +36,6 @@ import argparse
 import math
 import os
 import re
-import resource
 import subprocess
 import sys
 import tempfile
@@ -73,39 +72,40 @@ def config(frames: int, color_camera: bool) -> dict:
 
 def build(tree: Path, cfg: Path, out: Path) -> tuple[float, float]:
     """(wall s, CPU-s of the whole process tree) of `synthhands build` from code tree `tree`."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    env = dict(os.environ, PYTHONPATH=str(tree))
-    proc = subprocess.run(
-        [sys.executable, "-m", "synthhands", "build", str(cfg), "--out", str(out), "--workers", "1"],
-        cwd=tree, env=env, capture_output=True, text=True,
-    )  # fmt: skip
-    wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if proc.returncode != 0:
-        sys.exit(f"build from {tree} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
-    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    proc = start_build(tree, cfg, out)
+    cpu = finish_build(proc, out)
+    return time.perf_counter() - start, cpu
 
 
-def start_build(tree: Path, cfg: Path, out: Path, cpu: int) -> subprocess.Popen:
-    """`synthhands build` from code tree `tree` started on CPU `cpu` alone (its whole process tree
-    inherits the affinity); its output goes to `out`.log."""
+def start_build(tree: Path, cfg: Path, out: Path, cpu: int | None = None) -> subprocess.Popen:
+    """`synthhands build` from code tree `tree` started (on CPU `cpu` alone when given: its whole
+    process tree inherits the affinity); its output goes to `out`.log."""
     out.parent.mkdir(parents=True, exist_ok=True)
     log = open(f"{out}.log", "w")  # a file, not a pipe: `wait4` reaps it without reading pipes
     env = dict(os.environ, PYTHONPATH=str(tree))
+    pin = None if cpu is None else (lambda: os.sched_setaffinity(0, {cpu}))
     with log:
         return subprocess.Popen(
             [sys.executable, "-m", "synthhands", "build", str(cfg), "--out", str(out), "--workers", "1"],
-            cwd=tree, env=env, stdout=log, stderr=subprocess.STDOUT,
-            preexec_fn=lambda: os.sched_setaffinity(0, {cpu}),
+            cwd=tree, env=env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=pin,
         )  # fmt: skip
 
 
-def finish_build(proc: subprocess.Popen) -> float:
-    """CPU-s of a build's whole process tree (it and every descendant it reaped), once it ends."""
+def finish_build(proc: subprocess.Popen, out: Path, check: bool = True) -> float:
+    """CPU-s of a build's whole process tree (it and every descendant it reaped), once it ends;
+    exits with the build's log when it failed (`check`)."""
     _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
+    if check:
+        check_build(proc, out)
     return usage.ru_utime + usage.ru_stime
+
+
+def check_build(proc: subprocess.Popen, out: Path) -> None:
+    if proc.returncode != 0:
+        tail = Path(f"{out}.log").read_text()[-3000:]
+        sys.exit(f"build into {out} failed (exit {proc.returncode}):\n{tail}")
 
 
 def concurrent(trees: dict[str, Path], tmp: Path, frames: int, rounds: int) -> list[float]:
@@ -124,11 +124,9 @@ def concurrent(trees: dict[str, Path], tmp: Path, frames: int, rounds: int) -> l
         order = (cpus[0], cpus[1]) if r % 2 == 0 else (cpus[1], cpus[0])
         outs = [tmp / f"concurrent{r}" / name for name in ("this", "against")]
         procs = [start_build(tree, cfg, out, cpu) for (_, tree), out, cpu in zip((mine, theirs), outs, order)]
-        cpu_s = [finish_build(p) / samples for p in procs]  # both waited for before either is judged
-        for proc, out in zip(procs, outs):
-            if proc.returncode != 0:
-                tail = Path(f"{out}.log").read_text()[-3000:]
-                sys.exit(f"build into {out} failed (exit {proc.returncode}):\n{tail}")
+        cpu_s = [finish_build(p, out, check=False) / samples for p, out in zip(procs, outs)]
+        for proc, out in zip(procs, outs):  # both waited for before either is judged
+            check_build(proc, out)
         ratios.append(cpu_s[0] / cpu_s[1])
         print(f"round {r}: {mine[0]} on CPU {order[0]} {cpu_s[0]:.2f} CPU-s per sample, {theirs[0]} on "
               f"CPU {order[1]} {cpu_s[1]:.2f}: {ratios[-1]:.3f}x", flush=True)  # fmt: skip

@@ -12,26 +12,22 @@ CACHE = Path.home() / ".cache" / "synthhands" / "bench_composite"
 def real_render(w: int, h: int, cache: Path = CACHE) -> tuple[Path, Path]:
     """(depth-camera EXR, colour-camera EXR) of one real Blender render of the demo scene (hand
     gripping a can, head_centre camera, standard preset, `render.color_camera`, the depth camera's
-    view as a geometry view) at w x h, as a production build renders it; rendered once into
-    `cache` (a minute or two on 2 cores). Imports `generator` from whatever tree is first on the
-    path (a benchmark's `--against` worker renders with its own)."""
-    return real_views(w, h, ("head_centre",), cache)[0]
+    view as a geometry view) at w x h, as a production build renders it: head_centre's view of
+    `real_views`. Imports `generator` from whatever tree is first on the path (a benchmark's
+    `--against` worker renders with its own)."""
+    views = real_views(w, h, cache)
+    return next(v for v in views if v[0].parent.name == "head_centre")
 
 
-def real_views(
-    w: int, h: int, cameras: tuple[str, ...] | None = None, cache: Path = CACHE
-) -> list[tuple[Path, Path]]:
-    """`real_render` of the same frame from each of `cameras` (default: all five, the mix of
-    views a build renders: the chest camera sees about twice the hand and arm that head_centre
-    sees), in that order; rendered once per camera set."""
+def real_views(w: int, h: int, cache: Path = CACHE) -> list[tuple[Path, Path]]:
+    """[(depth-camera EXR, colour-camera EXR)] of the same frame from each of the five cameras, in
+    `CAMERA_NAMES` order: the mix of views a build renders (the chest camera sees the most of the
+    hand and the arm); rendered once into `cache` (about two minutes on 2 cores)."""
     from generator.scene.cameras import CAMERA_NAMES
     from generator.scene.spec import view_stem
 
-    cameras = tuple(cameras or CAMERA_NAMES)
-    folder = cache / (
-        f"{w}x{h}-geometry" if cameras == ("head_centre",) else f"{w}x{h}-geometry-{len(cameras)}"
-    )
-    views = [folder / "render" / c / f"{view_stem(0)}.exr" for c in cameras]
+    folder = cache / f"{w}x{h}-five-cameras"
+    views = [folder / "render" / c / f"{view_stem(0)}.exr" for c in CAMERA_NAMES]
     views = [(d, d.with_name(f"{view_stem(0, color=True)}.exr")) for d in views]
     if all(d.is_file() and c.is_file() for d, c in views):
         return views
@@ -42,7 +38,7 @@ def real_views(
     folder.mkdir(parents=True, exist_ok=True)
     print(f"rendering the real-render fixture into {folder} (once) ...", flush=True)
     spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard",
-                     camera_names=cameras, color_camera=True, depth_view="geometry")  # fmt: skip
+                     color_camera=True, depth_view="geometry")  # fmt: skip
     run_render_job(save_spec(spec, folder / "spec.json"))
     missing = [str(p) for view in views for p in view if not p.is_file()]
     if missing:
