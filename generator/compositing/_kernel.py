@@ -269,7 +269,8 @@ def add_noise(img, draws, table, out):
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _splat_row(z, ax, bx, ay, by, tz, umax, vmax, stride, cell, zs):
     """One row of `splat_nearest`'s arithmetic (vectorisable: no gather, no branch): each
-    pixel's cell index and colour-camera depth (inf where z <= 0), into cell, zs (W,)."""
+    pixel's cell index and colour-camera depth (inf where z <= 0 or Z <= 0: nothing lands; its
+    cell then 0, as 1 / Z may be inf or NaN there), into cell, zs (W,)."""
     one, zero, inf = np.float32(1.0), np.float32(0.0), np.float32(np.inf)
     for x in range(z.size):
         d = z[x]
@@ -277,8 +278,9 @@ def _splat_row(z, ax, bx, ay, by, tz, umax, vmax, stride, cell, zs):
         q = one / Z
         u = min(max(bx[x] * q + ax[x], zero), umax)
         v = min(max(by * q + ay, zero), vmax)
-        cell[x] = np.int32(v) * stride + np.int32(u)
-        zs[x] = inf if d <= zero else Z
+        lands = d > zero and Z > zero
+        cell[x] = np.int32(v) * stride + np.int32(u) if lands else 0
+        zs[x] = Z if lands else inf
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")

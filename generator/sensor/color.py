@@ -174,12 +174,12 @@ def _map_between(
         _kernel().pinhole_maps(z, ax[0], bx[0], ay[:, 0], by[:, 0], tz, mx, my, Z)
         return mx, my, Z
     Z = z + tz
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # Z = 0 (z = 0, t_z = 0): inf or NaN maps
         q = np.divide(np.float32(1.0), Z)
-    mx = bx * q
-    mx += ax
-    q *= by
-    q += ay
+        mx = bx * q
+        mx += ax
+        q *= by
+        q += ay
     return (mx, q, Z) if with_z else (mx, q)
 
 
@@ -254,10 +254,14 @@ def _splat(depth_m, rig: Rig, guarded: Intrinsics, g: int, return_forward: bool)
     forward = (ui - np.float32(g), vi - np.float32(g), Z) if return_forward else None
     np.clip(ui, 0, wc + g, out=ui)
     np.clip(vi, 0, hc + g, out=vi)
+    # nothing lands from a pixel without depth or at or behind the colour camera's plane (Z <= 0:
+    # 1 / Z is inf or NaN there, a rig with t_z <= 0); its cell is then 0
+    invalid = (depth_m <= 0) | ~(Z > 0)
+    if invalid.any():
+        ui[invalid] = vi[invalid] = 0
     idx = vi.astype(np.int32)
     idx *= stride
     idx += ui.astype(np.int32)
-    invalid = depth_m <= 0
     zs = np.where(invalid, np.float32(np.inf), Z) if invalid.any() else Z
     zbuf = np.full((hc + 2 * g) * stride, np.inf, np.float32)
     np.minimum.at(zbuf, idx.ravel(), zs.ravel())

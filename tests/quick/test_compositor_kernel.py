@@ -73,10 +73,14 @@ def test_kernels_match_numpy_byte_for_byte(banks, kind, view, monkeypatch):
         assert np.array_equal(codes_ref, codes) and share_ref == share
 
 
-def test_chroma_export_matches(monkeypatch):
+@pytest.mark.parametrize("colour", [False, True])
+def test_chroma_export_matches(monkeypatch, colour):
     layers = validate_layers(hand_object_layers(W, H))
-    ref = run("numpy", monkeypatch, chroma_export, layers, seed=4)
-    got = run("numba", monkeypatch, chroma_export, layers, seed=4)
+    kw = dict(seed=4)
+    if colour:  # colours from the colour camera's render
+        kw["color_layers"] = validate_layers(hand_object_layers(W, H, intr=Rig.sr300(W, H).color))
+    ref = run("numpy", monkeypatch, chroma_export, layers, **kw)
+    got = run("numba", monkeypatch, chroma_export, layers, **kw)
     assert_same(ref, got, ("color", "color_on_depth", "depth", "depth_m", "mask"))
 
 
@@ -165,6 +169,24 @@ def test_colour_registration_kernels(monkeypatch, seed):
         for occlusion in (True, False):
             kw = dict(shift_px=shift, occlusion_test=occlusion)
             assert_arrays_equal(*both(monkeypatch, register_to_depth, view, zc, depth, rig, **kw))
+
+
+@pytest.mark.parametrize("t", [(0.0, 0.0, 0.0), (0.0247, 0.0, -0.25)])
+def test_colour_view_of_rigs_whose_cameras_share_a_plane(monkeypatch, t):
+    """A rig without the depth offset (t_z = 0, as a user's calibration may be) puts the pixels
+    without depth at Z = 0, where 1 / Z is inf or NaN; one with t_z < 0 puts near surfaces behind
+    the colour camera (Z < 0). Neither lands in the colour view (the compiled splat once read
+    outside its z-buffer there), and both paths agree."""
+    from generator.sensor.color import color_camera_view, color_view_depth
+
+    sr300 = Rig.sr300(W, H)
+    rig = Rig(depth=sr300.depth, color=sr300.color, t=t)
+    depth = scene_depth(0)
+    zc = color_view_depth(depth, rig)
+    assert_arrays_equal(*both(monkeypatch, color_view_depth, depth, rig))
+    assert (zc[np.isfinite(zc)] > 0).all() and np.isfinite(zc).mean() > 0.3
+    bg = (np.random.default_rng(0).integers(0, 256, (H, W, 3), dtype=np.uint8), depth)
+    assert_arrays_equal(*both(monkeypatch, color_camera_view, depth, rig, bg))
 
 
 @pytest.mark.parametrize("offset", [-0.045, -0.02, 0.045])
