@@ -145,7 +145,7 @@ def run(args) -> int:
         _write_text(args.out / f"{i:03d}_params.json", json.dumps(s["params"], indent=1, sort_keys=True))
         tiles.append(sample_tile(s, f"seed {seed}"))
     if args.chroma:
-        c = chroma_export(layers, seed=args.seed, config=config)
+        c = chroma_export(layers, seed=args.seed, config=config, color_layers=color_layers)
         for key in ("color", "color_on_depth", "depth", "mask"):
             _write_png(args.out / f"chroma_{key}.png", c[key])
     if args.sheet:

@@ -879,7 +879,12 @@ def _kernel_srgb_tables():
 
 
 def chroma_export(
-    layers: dict, *, seed: int, config: CompositeConfig | None = None, rig: Rig | None = None
+    layers: dict,
+    *,
+    seed: int,
+    config: CompositeConfig | None = None,
+    rig: Rig | None = None,
+    color_layers: dict | None = None,
 ) -> dict:
     """The raw render as SynthHands ships it, for users who bring their own augmentation.
 
@@ -887,27 +892,33 @@ def chroma_export(
     same warped into the colour camera (background and disocclusions chroma); depth: the
     foreground's depth through the sensor model (config.sensor; background 0), uint16 mm; mask.
     No texture, skin, background or colour-camera augmentation.
+    color_layers: the colour camera's render of the same frame (as `composite` takes it), which
+    then makes every colour: `color` is that render over chroma, `color_on_depth` its colour
+    registered into the depth view at the foreground's true depth (black where the colour camera
+    does not see the depth view's foreground: hidden behind a nearer part, or outside its view);
+    the depth view's own colour layers are not read (a geometry view's are one noisy sample).
     """
     config = config or CompositeConfig()
     L = validate_layers(layers)
     h, w = L["depth"].shape
     rig = rig or Rig.sr300(w, h)
-    _, label, _ = z_composite(L, None)
-    fg = (label > 0) & (L["depth"] > 0)
-    label[~fg] = MASK_BACKGROUND
-    depth_fg = np.where(fg, L["depth"], np.float32(0))
-    chroma = np.empty((h, w, 3), np.uint8)
-    chroma[:] = CHROMA_RGB
-    box = (slice(None), slice(None))
-    coverage = np.where(fg, np.minimum(L["alpha"], 1), np.float32(0))
-    layer = (np.where(fg[..., None], L["combined"], np.float32(0)), coverage, depth_fg, box)
-    view = _over(layer, chroma, (h, w))
+    view, label, fg, layer = _over_chroma(L)
+    depth_fg = layer[2]
     rng = composite_streams(seed)[CompositeStage.SENSOR]
     native, _ = simulate_depth(
         depth_fg, intr=rig.depth, rng=rng, config=config.sensor, normals=L["normal"],
         albedo_lum=luminance(L["albedo"]), noise_mask=fg,
     )  # fmt: skip
-    color = color_camera_view(depth_fg, rig, (chroma, np.zeros((h, w), np.float32)), layer)[0]
+    if color_layers is None:
+        chroma = np.full((h, w, 3), CHROMA_RGB, np.uint8)
+        color = color_camera_view(depth_fg, rig, (chroma, np.zeros((h, w), np.float32)), layer)[0]
+    else:
+        color, _, _, (_, _, depth_c, _) = _over_chroma(_color_render_layers(color_layers, rig))
+        zc = np.where(depth_c > 0, depth_c, np.float32(np.inf))
+        view = register_to_depth(
+            color, zc, depth_fg, rig, occlusion_test=True, occlusion_tol_m=config.color.occlusion_tol_m
+        )
+        view[~fg] = CHROMA_RGB
     return dict(
         color=color,
         color_on_depth=view,
@@ -915,6 +926,24 @@ def chroma_export(
         depth_m=np.multiply(native, np.float32(config.sensor.depth_unit_m), dtype=np.float32),
         mask=label,
     )
+
+
+def _over_chroma(L: dict):
+    """A render's labelled foreground over chroma green: (view (H, W, 3) uint8, label map (H, W)
+    uint8 with the background `MASK_BACKGROUND`, foreground (H, W) bool, the premultiplied layer
+    (colour, coverage, depth 0 off the foreground, whole-frame box) `_over` took). A surface no
+    mask labels (a wall behind the hand) is background."""
+    h, w = L["depth"].shape
+    _, label, _ = z_composite(L, None)
+    fg = (label > 0) & (L["depth"] > 0)
+    label[~fg] = MASK_BACKGROUND
+    chroma = np.empty((h, w, 3), np.uint8)
+    chroma[:] = CHROMA_RGB
+    box = (slice(None), slice(None))
+    coverage = np.where(fg, np.minimum(L["alpha"], 1), np.float32(0))
+    layer = (np.where(fg[..., None], L["combined"], np.float32(0)), coverage,
+             np.where(fg, L["depth"], np.float32(0)), box)  # fmt: skip
+    return _over(layer, chroma, (h, w)), label, fg, layer
 
 
 def params_json(params: dict) -> str:

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 
 from generator.compositing.cli import main
-from generator.compositing.compositor import AugmentationBank, composite
+from generator.compositing.compositor import AugmentationBank, chroma_export, composite
 from generator.compositing.synthetic import hand_object_layers, write_bank
 
 
@@ -47,11 +47,16 @@ def test_cli_composites_with_the_colour_cameras_render(tmp_path):
     bank_args = ["--textures", str(folders["textures"]), "--skins", str(folders["skins"]),
                  "--backgrounds", str(folders["backgrounds"])]  # fmt: skip
     argv = [str(tmp_path / "depth.npz"), "--n", "1", "--seed", "3", *bank_args]
-    assert main([*argv, "--out", str(tmp_path / "c"), "--color-layers", str(tmp_path / "color.npz")]) == 0
-    assert main([*argv, "--out", str(tmp_path / "w")]) == 0  # auto: an .npz has no sibling
+    colour = ["--color-layers", str(tmp_path / "color.npz"), "--chroma"]
+    assert main([*argv, "--out", str(tmp_path / "c"), *colour]) == 0
+    assert main([*argv, "--out", str(tmp_path / "w"), "--chroma"]) == 0  # auto: an .npz has no sibling
     bank = AugmentationBank.from_folders(**folders)
     want = composite(layers, seed=3, bank=bank, color_layers=color_layers)["color"]
     got, warped = (cv2.imread(str(tmp_path / d / "000_color.png"))[..., ::-1] for d in ("c", "w"))
+    assert np.array_equal(got, want) and not np.array_equal(warped, want)
+    # the chroma export's colour is the colour camera's render too (a geometry view has none)
+    want = chroma_export(layers, seed=3, color_layers=color_layers)["color"]
+    got, warped = (cv2.imread(str(tmp_path / d / "chroma_color.png"))[..., ::-1] for d in ("c", "w"))
     assert np.array_equal(got, want) and not np.array_equal(warped, want)
     assert main([*argv, "--out", str(tmp_path / "x"), "--color-layers", str(tmp_path / "none.exr")]) == 2
 

@@ -217,6 +217,38 @@ def test_chroma_export_drops_unlabelled_geometry(layers):
     assert np.array_equal(out["depth"][fg], plain["depth"][fg])
 
 
+def test_chroma_export_takes_every_colour_from_the_colour_cameras_render(layers):
+    """With the colour camera's render (a build's geometry depth view: its own colours are one
+    noisy sample) the export's colour comes from that render alone: `color` is it over chroma, to
+    the byte, and `color_on_depth` its colour registered into the depth view, which matches the
+    depth view's own render of the scene inside the foreground; depth and mask stay the depth
+    view's. (The synthetic layers are seen from the depth camera's centre: a rig without the
+    baseline makes the colour camera's render of them consistent.)"""
+    from generator.dataset.calibration import Rig
+
+    sr300 = Rig.sr300(W, H)
+    rig = Rig(depth=sr300.depth, color=sr300.color, t=(0.0, 0.0, 0.0))
+    colour = validate_layers(hand_object_layers(W, H, object_albedo=pattern, intr=rig.color))
+    noisy = dict(layers, combined=np.full_like(layers["combined"], 0.9) * np.float32([1, 0, 1]))
+    out = chroma_export(noisy, seed=0, rig=rig, color_layers=colour)
+    plain = chroma_export(layers, seed=0, rig=rig)
+    for k in ("depth", "mask"):
+        assert np.array_equal(out[k], plain[k]), k
+    fg_c = (colour["mask_hand"] | colour["mask_object"] | colour["mask_forearm"]) & (colour["alpha"] >= 1)
+    assert fg_c.sum() > 500
+    assert np.array_equal(out["color"][fg_c], linear_to_srgb(colour["combined"])[fg_c])
+    fg = out["mask"] > 0
+    assert (out["color"].reshape(-1, 3) == CHROMA_RGB).all(-1).mean() > 0.8
+    assert (out["color_on_depth"][~fg] == CHROMA_RGB).all()
+    magenta = (out["color_on_depth"][..., 1] < 40) & (out["color_on_depth"][..., 0] > 150)
+    assert not magenta.any()  # nothing of the depth view's own colour
+    inner = cv2.erode(fg.view(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    seen = inner & (out["color_on_depth"].max(-1) > 0)  # black: not seen by the colour camera
+    assert seen.sum() > 0.8 * inner.sum()  # the colour camera's narrower view cuts the arm
+    diff = np.abs(out["color_on_depth"].astype(int) - plain["color_on_depth"].astype(int))[seen]
+    assert diff.mean() < 4 and np.percentile(diff, 99) < 40
+
+
 def test_layer_errors_name_the_layer(layers):
     bad = dict(layers)
     del bad["uv"]
