@@ -15,7 +15,7 @@ import bpy
 
 from blender_scenes.materials import NORMAL_AOV
 from generator.dataset.colorspace import decode_srgb
-from generator.dataset.layers import CHROMA_RGB
+from generator.dataset.layers import CHROMA_RGB, SHADING_LAYERS
 
 EXR_LAYERS: dict[str, str] = {
     "combined": "<combined>",
@@ -133,11 +133,14 @@ class Outputs:
         # one multilayer EXR: at half depth Blender still writes FLOAT and VECTOR sockets (depth,
         # normals, UV, index, alpha) as float32 and only the colour layers as half
         self.exr_node = _file_output(nt, "//", "x", "EXR", "16" if exr_half else "32")
+        self.shading = {}  # EXR input -> its source, for the SHADING_LAYERS (`set_shading`)
         for key, src in EXR_LAYERS.items():
             sock = built[src] if src in built else rl.outputs[src]
             socket_type = "VECTOR" if key in ("normal", "uv") else "FLOAT" if key in FLOAT_LAYERS else "RGBA"
             self.exr_node.file_output_items.new(socket_type, key)
             nt.links.new(sock, self.exr_node.inputs[key])
+            if key in SHADING_LAYERS:
+                self.shading[key] = sock
         self.png_node = None
         if raw_preview:
             green = (*[float(decode_srgb(c / 255.0)) for c in CHROMA_RGB], 1.0)
@@ -164,6 +167,21 @@ class Outputs:
         for node in self.nt.nodes:
             if node.bl_idname == "CompositorNodeDenoise":
                 node.mute = not on
+
+    def set_shading(self, on: bool) -> None:
+        """Write the next render's `SHADING_LAYERS` (its colour and light) or leave them zero in the
+        EXR (a geometry view's: its one-sample colours are noise nothing reads): an unlinked input
+        of the file output writes its default, black, and nothing upstream of it is evaluated."""
+        for key, sock in self.shading.items():
+            inp = self.exr_node.inputs[key]
+            if on and not inp.is_linked:
+                self.nt.links.new(sock, inp)
+            elif not on:
+                for link in list(inp.links):
+                    self.nt.links.remove(link)
+        if not on:
+            for key in self.shading:
+                self.exr_node.inputs[key].default_value = (0.0, 0.0, 0.0, 0.0)
 
     def point_to(self, directory: str, stem: str):
         """Next render writes `{directory}/{stem}.exr` and `{directory}/{stem}_raw.png`."""

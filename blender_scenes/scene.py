@@ -239,11 +239,13 @@ class BuiltScene:
 
     def set_view(self, geometry: bool) -> None:
         """Render the next view as a geometry view (`RenderSpec.depth_view`: one sample, no
-        bounces, no denoising) or with the preset's settings. Persistent data survive either."""
+        bounces, no denoising, its colour and light layers left zero) or with the preset's
+        settings. Persistent data survive either."""
         settings = self.spec.render.view_settings(geometry)
         self.scene.cycles.samples = settings["samples"]
         self.scene.cycles.max_bounces = settings["max_bounces"]
         self.outputs.set_denoising(not geometry)
+        self.outputs.set_shading(not geometry)
 
     def _arm_vertices(self, t: int) -> np.ndarray:
         return arm.arm_vertices(self.hand_frames[t], self.elbows[t], self.shoulder, self.arm_shape)

@@ -657,6 +657,8 @@ def composite(
             f"layers are {w}x{h} but the rig's depth camera is {rig.depth.width}x{rig.depth.height}"
         )
     Lc = None if color_layers is None else _color_render_layers(color_layers, rig)
+    if Lc is None:
+        _require_shading(L)
     r = composite_streams(seed)
     look = r if appearance_seed is None else composite_streams(appearance_seed)
     params: dict = {"seed": int(seed)}
@@ -759,6 +761,18 @@ def composite(
     )
     clock.lap("colormap")
     return out
+
+
+def _require_shading(L: dict) -> None:
+    """LayerError when a render's foreground carries no colour at all: a geometry view's
+    `SHADING_LAYERS` are zero, and only the colour camera's render can colour its composite."""
+    box = _render_box(L, _render_foreground(L))
+    if box is not None and not L["combined"][box].any():
+        raise LayerError(
+            "layers: no colour was rendered (a geometry view, render.depth_view: geometry, leaves "
+            "its colour and light layers zero): composite it with the colour camera's render "
+            "(color_layers=, the {frame}_color.exr beside it)"
+        )
 
 
 def _color_render_layers(color_layers: dict, rig: Rig):
@@ -896,12 +910,14 @@ def chroma_export(
     then makes every colour: `color` is that render over chroma, `color_on_depth` its colour
     registered into the depth view at the foreground's true depth (black where the colour camera
     does not see the depth view's foreground: hidden behind a nearer part, or outside its view);
-    the depth view's own colour layers are not read (a geometry view's are one noisy sample).
+    the depth view's own colour layers are not read (a geometry view leaves them zero).
     """
     config = config or CompositeConfig()
     L = validate_layers(layers)
     h, w = L["depth"].shape
     rig = rig or Rig.sr300(w, h)
+    if color_layers is None:
+        _require_shading(L)
     view, label, fg, layer = _over_chroma(L)
     depth_fg = layer[2]
     rng = composite_streams(seed)[CompositeStage.SENSOR]

@@ -101,6 +101,10 @@ LAYER_SPEC: dict[str, tuple[tuple[int, ...], str]] = {
 """Layer name -> (shape after (H, W), dtype kind: 'f' float, 'b' bool, 'u' uint8)."""
 LAYER_NAMES: tuple[str, ...] = tuple(LAYER_SPEC)
 RGB_LAYERS = ("combined", "albedo", "diffuse_light", "glossy_color", "glossy_light", "emission")
+SHADING_LAYERS = ("combined", "diffuse_light", "glossy_color", "glossy_light", "emission")
+"""The layers that hold a render's colour and light, and nothing else: a geometry view
+(`RenderSpec.depth_view: geometry`) leaves them zero, as only the colour camera's render makes the
+colours then (its albedo stays: the sensor's IR reflectance is read off it)."""
 
 WINDOW_NOTE = "synthhands_window"
 """A render may cover only a window of the frame (`RenderSpec.crop`: the box of the geometry's

@@ -4,8 +4,9 @@ denoising for the depth camera's own render, the colour camera's render as befor
 The demo scene from two cameras, rendered once with a shaded and once with a geometry depth view,
 same seeds. Cycles writes the depth and index passes from the first sample only, so the geometry
 view's depth, masks and parts are the shaded view's to the bit; the colour camera's render does not
-change; the geometry view is undenoised (its layers recombine exactly) and one sample covers a
-pixel or not (its coverage is 0 or 1). A composite reads the same labels off either.
+change; the geometry view has no colour or light layers (zero: the colour camera's render makes
+every colour, and a geometry view composited without it is refused) and one sample covers a pixel
+or not (its coverage is 0 or 1). A composite reads the same labels off either.
 """
 
 from pathlib import Path
@@ -17,8 +18,9 @@ from PIL import Image
 from generator.compositing.compositor import composite
 from generator.config import ConfigError
 from generator.dataset.calibration import Rig
+from generator.dataset.layers import SHADING_LAYERS, LayerError
 from generator.render.demo import demo_spec
-from generator.render.exr import read_layers, recombine
+from generator.render.exr import read_layers
 from generator.render.launcher import run_render_job
 from generator.scene.spec import save_spec
 
@@ -48,11 +50,26 @@ def test_geometry_view_has_the_shaded_views_labels_and_depth(views, camera):
         assert np.array_equal(shaded[k], geometry[k]), k
     assert set(np.unique(geometry["alpha"])) <= {0.0, 1.0}  # one sample per pixel
     assert len(np.unique(shaded["alpha"])) > 2  # anti-aliased edges
-    # undenoised: the light layers recombine to the combined image (half floats), where the
-    # shaded view's separately denoised layers do not
-    scale = max(1.0, float(geometry["combined"].max()))
-    assert np.abs(recombine(geometry) - geometry["combined"]).max() < 2e-3 * scale
-    assert np.abs(recombine(shaded) - shaded["combined"]).max() > 1e-2
+    # no colour or light: the colour camera's render makes every colour; the albedo stays (one
+    # sample's, the IR reflectance)
+    for k in SHADING_LAYERS:
+        assert not geometry[k].any(), k
+        assert shaded[k].any() or k == "emission", k  # nothing in the scene emits
+    covered = geometry["alpha"] > 0
+    assert (geometry["albedo"][covered].max(-1) > 0).mean() > 0.99
+
+
+def test_a_geometry_view_is_composited_only_with_the_colour_render(views, tmp_path):
+    from generator.compositing.bank import AugmentationBank
+    from generator.compositing.compositor import chroma_export
+
+    L = read_layers(views["geometry"] / "chest" / "000000.exr")
+    with pytest.raises(LayerError, match="color_layers"):
+        composite(L, seed=0, bank=AugmentationBank())
+    with pytest.raises(LayerError, match="color_layers"):
+        chroma_export(L, seed=0)
+    C = read_layers(views["geometry"] / "chest" / "000000_color.exr")
+    assert composite(L, seed=0, bank=AugmentationBank(), color_layers=C)["color"].any()
 
 
 @pytest.mark.parametrize("camera", CAMERAS)
@@ -99,3 +116,24 @@ def test_composite_cli_takes_the_colour_render_beside_the_exr(views, tmp_path):
     want = composite(read_layers(exr), seed=4, bank=bank, color_layers=C)["color"]
     got = np.asarray(Image.open(tmp_path / "out" / "000_color.png"))
     assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("camera", CAMERAS)
+def test_compositor_kernels_match_numpy_on_the_real_render(views, camera, tmp_path, monkeypatch):
+    """The compiled compositor (`generator.compositing._kernel`) gives the numpy path's bytes on
+    a real render as a build composites it: the geometry view with the colour camera's render."""
+    from generator.compositing import _kernel
+    from generator.compositing.bank import AugmentationBank
+    from generator.compositing.synthetic import write_bank
+
+    bank = AugmentationBank.from_folders(**write_bank(tmp_path, seed=3, textures=2, skins=2, backgrounds=2))
+    L = read_layers(views["geometry"] / camera / "000000.exr")
+    C = read_layers(views["geometry"] / camera / "000000_color.exr")
+    for seed in range(3):
+        out = {}
+        for kernel in ("numpy", "numba"):
+            monkeypatch.setenv(_kernel.ENV, kernel)
+            out[kernel] = composite(L, seed=seed, bank=bank, color_layers=C)
+        for k in ("color", "color_on_depth", "depth", "depth_m", "depth_true", "mask", "part"):
+            assert np.array_equal(out["numpy"][k], out["numba"][k]), k
+        assert out["numpy"]["params"] == out["numba"]["params"]

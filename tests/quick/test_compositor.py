@@ -249,6 +249,27 @@ def test_chroma_export_takes_every_colour_from_the_colour_cameras_render(layers)
     assert diff.mean() < 4 and np.percentile(diff, 99) < 40
 
 
+def test_a_geometry_views_layers_take_their_colour_from_the_colour_render(layers, bank):
+    """A geometry view leaves its colour and light layers zero (`SHADING_LAYERS`): with the colour
+    camera's render the composite never reads them (the same bytes as with them rendered), and
+    without it the composite and the chroma export are refused, naming what to pass."""
+    from generator.dataset.calibration import Rig
+    from generator.dataset.layers import SHADING_LAYERS
+
+    colour = validate_layers(hand_object_layers(W, H, intr=Rig.sr300(W, H).color))
+    geometry = dict(layers, **{k: np.zeros_like(layers[k]) for k in SHADING_LAYERS})
+    for seed in range(3):
+        want = composite(layers, seed=seed, bank=bank, color_layers=colour)
+        got = composite(geometry, seed=seed, bank=bank, color_layers=colour)
+        for k in ("color", "color_on_depth", "depth", "mask", "part"):
+            assert np.array_equal(want[k], got[k]), k
+        assert want["params"] == got["params"]
+    for export in (lambda: composite(geometry, seed=0, bank=bank), lambda: chroma_export(geometry, seed=0)):
+        with pytest.raises(LayerError, match="color_layers"):
+            export()
+    composite(dict(geometry, combined=layers["combined"]), seed=0, bank=bank)  # any colour will do
+
+
 def test_layer_errors_name_the_layer(layers):
     bad = dict(layers)
     del bad["uv"]

@@ -1,9 +1,7 @@
 """The compiled compositor kernels (`generator.compositing._kernel`) give the numpy reference path's
 bytes: every output array, the draws and the labels read off the pixels, on the synthetic
 ray-cast layers (rendered and captured backgrounds, the colour view rendered, warped and off,
-chroma export) and, where the benchmark's real Blender render is cached, on that."""
-
-from pathlib import Path
+chroma export); on a real Blender render in tests/blender/test_depth_view.py."""
 
 import cv2
 import numpy as np
@@ -88,25 +86,6 @@ def test_kernel_switch_rejects_unknown_values(monkeypatch):
     monkeypatch.setenv(_kernel.ENV, "cuda")
     with pytest.raises(ValueError, match=_kernel.ENV):
         _kernel.enabled()
-
-
-REAL = Path.home() / ".cache" / "synthhands" / "bench_composite" / "320x240" / "render" / "head_centre"
-
-
-@pytest.mark.skipif(
-    not (REAL / "000000_color.exr").is_file(), reason="no cached real render (bench_composite)"
-)
-def test_kernels_match_numpy_on_a_real_render(banks, monkeypatch):
-    from generator.render.exr import read_layers
-
-    layers = validate_layers(read_layers(REAL / "000000.exr"))
-    color_layers = validate_layers(read_layers(REAL / "000000_color.exr"))
-    for seed in range(4):
-        kw = dict(seed=seed, bank=banks["rendered"], color_layers=color_layers)
-        assert_same(
-            run("numpy", monkeypatch, composite, layers, **kw),
-            run("numba", monkeypatch, composite, layers, **kw),
-        )
 
 
 # ---------------------------------------------------------------- the kernels one by one
