@@ -128,9 +128,16 @@ def concurrent(trees: dict[str, Path], tmp: Path, frames: int, rounds: int) -> l
         for proc, out in zip(procs, outs):  # both waited for before either is judged
             check_build(proc, out)
         ratios.append(cpu_s[0] / cpu_s[1])
+        raw = [raw_mb(out) / samples for out in outs]
         print(f"round {r}: {mine[0]} on CPU {order[0]} {cpu_s[0]:.2f} CPU-s per sample, {theirs[0]} on "
-              f"CPU {order[1]} {cpu_s[1]:.2f}: {ratios[-1]:.3f}x", flush=True)  # fmt: skip
+              f"CPU {order[1]} {cpu_s[1]:.2f}: {ratios[-1]:.3f}x; raw layers {raw[0]:.3f} against "
+              f"{raw[1]:.3f} MB per sample", flush=True)  # fmt: skip
     return ratios
+
+
+def raw_mb(out: Path) -> float:
+    """MB of a build's raw-layer shards (`raw/`, `raw_layers: true`)."""
+    return sum(p.stat().st_size for p in (out / "raw").glob("*.tar")) / 1e6
 
 
 def job_overhead(out: Path) -> tuple[float, int]:

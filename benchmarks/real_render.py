@@ -3,10 +3,23 @@ it, rendered once and cached, shared by every benchmark that needs real layers."
 
 from __future__ import annotations
 
+import hashlib
+import shutil
 from pathlib import Path
 
 CACHE = Path.home() / ".cache" / "synthhands" / "bench_composite"
-"""Where the renders are kept (one folder per size)."""
+"""Where the renders are kept (one folder per size and render job)."""
+
+
+def render_job_fingerprint() -> str:
+    """8 hex digits of this tree's render job (every module beside its `render_job.py`): a cached
+    render is made again when the job that made it has changed. This file's tree, not the one
+    `generator` comes from: the workers of `--against` share the fixture."""
+    (job,) = Path(__file__).resolve().parents[1].glob("*/render_job.py")
+    digest = hashlib.sha256()
+    for path in sorted(job.parent.glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:8]
 
 
 def real_render(w: int, h: int, cache: Path = CACHE) -> tuple[Path, Path]:
@@ -26,7 +39,8 @@ def real_views(w: int, h: int, cache: Path = CACHE) -> list[tuple[Path, Path]]:
     from generator.scene.cameras import CAMERA_NAMES
     from generator.scene.spec import view_stem
 
-    folder = cache / f"{w}x{h}-five-cameras"
+    stem = f"{w}x{h}-five-cameras"
+    folder = cache / f"{stem}-{render_job_fingerprint()}"
     views = [folder / "render" / c / f"{view_stem(0)}.exr" for c in CAMERA_NAMES]
     views = [(d, d.with_name(f"{view_stem(0, color=True)}.exr")) for d in views]
     if all(d.is_file() and c.is_file() for d, c in views):
@@ -35,6 +49,8 @@ def real_views(w: int, h: int, cache: Path = CACHE) -> list[tuple[Path, Path]]:
     from generator.render.launcher import run_render_job
     from generator.scene.spec import save_spec
 
+    for old in cache.glob(f"{stem}*"):  # renders of another render job: what it no longer makes
+        shutil.rmtree(old, ignore_errors=True)
     folder.mkdir(parents=True, exist_ok=True)
     print(f"rendering the real-render fixture into {folder} (once) ...", flush=True)
     spec = demo_spec(folder, frames=1, resolution=(w, h), preset="standard",
