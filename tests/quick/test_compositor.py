@@ -15,7 +15,7 @@ from generator.compositing.synthetic import hand_object_layers, write_bank
 from generator.config import ConfigError, from_dict
 from generator.dataset.calibration import SR300_DEPTH
 from generator.dataset.colorspace import linear_to_srgb, srgb_to_linear
-from generator.dataset.layers import CHROMA_RGB, LayerError, validate_layers
+from generator.dataset.layers import CHROMA_RGB, SHADING_LAYERS, LayerError, validate_layers
 
 W, H = 160, 120
 
@@ -249,27 +249,6 @@ def test_chroma_export_takes_every_colour_from_the_colour_cameras_render(layers)
     assert diff.mean() < 4 and np.percentile(diff, 99) < 40
 
 
-def test_a_geometry_views_layers_take_their_colour_from_the_colour_render(layers, bank):
-    """A geometry view leaves its colour and light layers zero (`SHADING_LAYERS`): with the colour
-    camera's render the composite never reads them (the same bytes as with them rendered), and
-    without it the composite and the chroma export are refused, naming what to pass."""
-    from generator.dataset.calibration import Rig
-    from generator.dataset.layers import SHADING_LAYERS
-
-    colour = validate_layers(hand_object_layers(W, H, intr=Rig.sr300(W, H).color))
-    geometry = dict(layers, **{k: np.zeros_like(layers[k]) for k in SHADING_LAYERS})
-    for seed in range(3):
-        want = composite(layers, seed=seed, bank=bank, color_layers=colour)
-        got = composite(geometry, seed=seed, bank=bank, color_layers=colour)
-        for k in ("color", "color_on_depth", "depth", "mask", "part"):
-            assert np.array_equal(want[k], got[k]), k
-        assert want["params"] == got["params"]
-    for export in (lambda: composite(geometry, seed=0, bank=bank), lambda: chroma_export(geometry, seed=0)):
-        with pytest.raises(LayerError, match="color_layers"):
-            export()
-    composite(dict(geometry, combined=layers["combined"]), seed=0, bank=bank)  # any colour will do
-
-
 def test_layer_errors_name_the_layer(layers):
     bad = dict(layers)
     del bad["uv"]
@@ -406,10 +385,6 @@ def test_colour_view_render_is_confined_to_the_render_box(layers, hide):
     assert box == mask_box(ref_rendered) and (box is None) == (hide == "all")
 
 
-LIGHT_LAYERS = ("combined", "diffuse_light", "glossy_color", "glossy_light", "emission")
-"""What a geometry view (`RenderSpec.depth_view`) renders but does not make an image of."""
-
-
 @pytest.fixture(scope="module")
 def color_render():
     from generator.dataset.calibration import Rig
@@ -425,7 +400,7 @@ def test_with_the_colour_render_the_depth_views_colour_is_never_read(layers, ban
     rng = np.random.default_rng(0)
     covered = layers["alpha"][..., None] > 0
     noisy = dict(layers, **{k: (rng.random(layers[k].shape, np.float32) * 3 * covered).astype(np.float32)
-                            for k in LIGHT_LAYERS})  # fmt: skip
+                            for k in SHADING_LAYERS})  # fmt: skip
     for seed in (3, 4):
         a = composite(layers, seed=seed, bank=bank, rig=rig, color_layers=color_layers)
         b = composite(noisy, seed=seed, bank=bank, rig=rig, color_layers=color_layers)
@@ -436,6 +411,18 @@ def test_with_the_colour_render_the_depth_views_colour_is_never_read(layers, ban
     without = composite(layers, seed=3, bank=bank, rig=rig, config=clean_config())
     noisy_without = composite(noisy, seed=3, bank=bank, rig=rig, config=clean_config())
     assert not np.array_equal(without["color"], noisy_without["color"])  # the warped view reads them
+
+
+def test_a_render_without_colour_is_composited_only_with_the_colour_render(layers, bank, color_render):
+    """A geometry view leaves its `SHADING_LAYERS` zero: without the colour camera's render the
+    composite and the chroma export are refused, naming what to pass; with it, it composites."""
+    rig, color_layers = color_render
+    geometry = dict(layers, **{k: np.zeros_like(layers[k]) for k in SHADING_LAYERS})
+    for export in (lambda: composite(geometry, seed=0, bank=bank), lambda: chroma_export(geometry, seed=0)):
+        with pytest.raises(LayerError, match="color_layers"):
+            export()
+    assert composite(geometry, seed=0, bank=bank, rig=rig, color_layers=color_layers)["color"].any()
+    composite(dict(geometry, combined=layers["combined"]), seed=0, bank=bank)  # any colour will do
 
 
 def test_exposure_is_metered_on_the_colour_render(layers, bank, color_render):
