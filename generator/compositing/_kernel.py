@@ -288,9 +288,9 @@ def splat_nearest(depth, ax, bx, ay, by, tz, umax, vmax, stride, zbuf):
     """`color.color_view_depth`'s forward splat for R = I, into `zbuf` (flat, inf at first):
     every depth pixel's colour-camera depth Z = z + tz, its cell (u = bx / Z + ax,
     v = by / Z + ay, clipped to 0..umax / 0..vmax, truncated; row stride `stride`) keeps the
-    nearest Z (inf for z <= 0). depth (H, W) float32; ax, bx (W,), ay, by (H,) float32 (the
-    `_map_coefficients` of the guarded colour camera); tz, umax, vmax float32. Row by row: the
-    arithmetic in one vectorised loop, the scatter in another."""
+    nearest Z (nothing lands for z <= 0 or Z <= 0). depth (H, W) float32; ax, bx (W,), ay, by
+    (H,) float32 (the `_map_coefficients` of the guarded colour camera); tz, umax, vmax float32.
+    Row by row: the arithmetic in one vectorised loop, the scatter in another."""
     H, W = depth.shape
     cell = np.empty(W, np.int32)
     zs = np.empty(W, np.float32)

@@ -257,12 +257,13 @@ def _splat(depth_m, rig: Rig, guarded: Intrinsics, g: int, return_forward: bool)
     # nothing lands from a pixel without depth or at or behind the colour camera's plane (Z <= 0:
     # 1 / Z is inf or NaN there, a rig with t_z <= 0); its cell is then 0
     invalid = (depth_m <= 0) | ~(Z > 0)
+    zs = Z
     if invalid.any():
         ui[invalid] = vi[invalid] = 0
+        zs = np.where(invalid, np.float32(np.inf), Z)
     idx = vi.astype(np.int32)
     idx *= stride
     idx += ui.astype(np.int32)
-    zs = np.where(invalid, np.float32(np.inf), Z) if invalid.any() else Z
     zbuf = np.full((hc + 2 * g) * stride, np.inf, np.float32)
     np.minimum.at(zbuf, idx.ravel(), zs.ravel())
     return zbuf, forward
