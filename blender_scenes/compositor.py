@@ -169,9 +169,12 @@ class Outputs:
                 node.mute = not on
 
     def set_shading(self, on: bool) -> None:
-        """Write the next render's `SHADING_LAYERS` (its colour and light) or leave them zero in the
-        EXR (a geometry view's: its one-sample colours are noise nothing reads): an unlinked input
-        of the file output writes its default, black, and nothing upstream of it is evaluated."""
+        """Write the next render's `SHADING_LAYERS` (its colour and light) and its raw preview, or
+        leave those layers zero in the EXR and write no preview (a geometry view's: its one-sample
+        colours are noise nothing reads): an unlinked input of the file output writes its
+        default, black, a muted output writes nothing, and nothing upstream is evaluated."""
+        if self.png_node is not None:
+            self.png_node.mute = not on
         for key, sock in self.shading.items():
             inp = self.exr_node.inputs[key]
             if on and not inp.is_linked:

@@ -155,12 +155,13 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
                 set_window(built.scene, window)
                 bpy.ops.render.render(write_still=False)
                 produced = [(partial / f"{stem}.exr", out / name / f"{stem}.exr")]
-                if spec.render.raw_preview:
+                preview = spec.render.raw_preview and not geometry_view  # a geometry view has no colour
+                if preview:
                     produced.append((partial / f"{stem}_raw.png", out / name / f"{stem}_raw.png"))
                 for src, _ in produced:
                     if not src.is_file() or src.stat().st_size == 0:
                         raise RuntimeError(f"Blender wrote no {src.name} for frame {frame}, camera {label}")
-                if window is not None and spec.render.raw_preview:
+                if window is not None and preview:
                     pad_preview(produced[1][0], window, *spec.resolution())
                 for src, dst in produced:
                     os.replace(src, dst)

@@ -269,7 +269,8 @@ class RenderSpec:
     exr_half: bool = True
     """Colour layers as half floats (depth, normals, UV and masks stay float32)."""
     raw_preview: bool = True
-    """Also write `{frame}_raw.png`: the render over SynthHands green (14, 255, 14)."""
+    """Also write `{frame}_raw.png`: the render over SynthHands green (14, 255, 14); not for a geometry
+    depth view, which renders no colour."""
     color_camera: bool = False
     """Also render each camera's SR300 colour camera (its own intrinsics, at the colour-from-depth
     extrinsic of `generator.dataset.calibration.Rig`) into `{frame}_color.exr` (and

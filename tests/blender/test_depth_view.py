@@ -31,7 +31,7 @@ GEOMETRY = ("depth", "mask_hand", "mask_forearm", "mask_object", "part")
 
 def render(tmp: Path, depth_view: str) -> Path:
     spec = demo_spec(tmp, frames=1, resolution=(160, 120), camera_names=CAMERAS, color_camera=True,
-                     depth_view=depth_view, raw_preview=False)  # fmt: skip
+                     depth_view=depth_view)  # fmt: skip
     run_render_job(save_spec(spec, tmp / "spec.json"), env=ENV, timeout=600)
     return Path(spec.output)
 
@@ -57,6 +57,10 @@ def test_geometry_view_has_the_shaded_views_labels_and_depth(views, camera):
         assert shaded[k].any() or k == "emission", k  # nothing in the scene emits
     covered = geometry["alpha"] > 0
     assert (geometry["albedo"][covered].max(-1) > 0).mean() > 0.99
+    # and no raw preview of a colour it does not have; the colour camera's and a shaded view's stay
+    assert not (views["geometry"] / camera / "000000_raw.png").exists()
+    assert (views["geometry"] / camera / "000000_color_raw.png").is_file()
+    assert (views["shaded"] / camera / "000000_raw.png").is_file()
 
 
 def test_a_geometry_view_is_composited_only_with_the_colour_render(views, tmp_path):
