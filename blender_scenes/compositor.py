@@ -182,9 +182,7 @@ class Outputs:
             elif not on:
                 for link in list(inp.links):
                     self.nt.links.remove(link)
-        if not on:
-            for key in self.shading:
-                self.exr_node.inputs[key].default_value = (0.0, 0.0, 0.0, 0.0)
+                inp.default_value = (0.0, 0.0, 0.0, 0.0)
 
     def point_to(self, directory: str, stem: str):
         """Next render writes `{directory}/{stem}.exr` and `{directory}/{stem}_raw.png`."""

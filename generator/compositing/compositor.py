@@ -918,19 +918,22 @@ def chroma_export(
     rig = rig or Rig.sr300(w, h)
     if color_layers is None:
         _require_shading(L)
-    view, label, fg, layer = _over_chroma(L)
+    label, fg, layer = _chroma_layer(L)
     depth_fg = layer[2]
     rng = composite_streams(seed)[CompositeStage.SENSOR]
     native, _ = simulate_depth(
         depth_fg, intr=rig.depth, rng=rng, config=config.sensor, normals=L["normal"],
         albedo_lum=luminance(L["albedo"]), noise_mask=fg,
     )  # fmt: skip
+    chroma = np.full((h, w, 3), CHROMA_RGB, np.uint8)
     if color_layers is None:
-        chroma = np.full((h, w, 3), CHROMA_RGB, np.uint8)
+        view = _over(layer, chroma, (h, w))
         color = color_camera_view(depth_fg, rig, (chroma, np.zeros((h, w), np.float32)), layer)[0]
     else:
-        color, _, _, (_, _, depth_c, _) = _over_chroma(_color_render_layers(color_layers, rig))
-        zc = np.where(depth_c > 0, depth_c, np.float32(np.inf))
+        Lc = _color_render_layers(color_layers, rig)
+        _, _, layer_c = _chroma_layer(Lc)
+        color = _over(layer_c, chroma, Lc["depth"].shape)
+        zc = np.where(layer_c[2] > 0, layer_c[2], np.float32(np.inf))
         view = register_to_depth(
             color, zc, depth_fg, rig, occlusion_test=True, occlusion_tol_m=config.color.occlusion_tol_m
         )
@@ -944,22 +947,18 @@ def chroma_export(
     )
 
 
-def _over_chroma(L: dict):
-    """A render's labelled foreground over chroma green: (view (H, W, 3) uint8, label map (H, W)
+def _chroma_layer(L: dict):
+    """A render's labelled foreground as `_over` lays it over chroma green: (label map (H, W)
     uint8 with the background `MASK_BACKGROUND`, foreground (H, W) bool, the premultiplied layer
-    (colour, coverage, depth 0 off the foreground, whole-frame box) `_over` took). A surface no
-    mask labels (a wall behind the hand) is background."""
-    h, w = L["depth"].shape
+    (colour, coverage, depth 0 off the foreground, whole-frame box)). A surface no mask labels (a
+    wall behind the hand) is background."""
     _, label, _ = z_composite(L, None)
     fg = (label > 0) & (L["depth"] > 0)
     label[~fg] = MASK_BACKGROUND
-    chroma = np.empty((h, w, 3), np.uint8)
-    chroma[:] = CHROMA_RGB
-    box = (slice(None), slice(None))
     coverage = np.where(fg, np.minimum(L["alpha"], 1), np.float32(0))
     layer = (np.where(fg[..., None], L["combined"], np.float32(0)), coverage,
-             np.where(fg, L["depth"], np.float32(0)), box)  # fmt: skip
-    return _over(layer, chroma, (h, w)), label, fg, layer
+             np.where(fg, L["depth"], np.float32(0)), (slice(None), slice(None)))  # fmt: skip
+    return label, fg, layer
 
 
 def params_json(params: dict) -> str:
