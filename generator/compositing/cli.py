@@ -87,12 +87,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sheet-scale", type=float, default=1.0, help="resize factor of the contact sheet")
     p.add_argument("--config", type=Path, help="YAML file of CompositeConfig")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override")
-    p.add_argument("--chroma", action="store_true", help="also write the raw chroma export")
+    p.add_argument(
+        "--chroma",
+        action="store_true",
+        help="also write the raw chroma export (colours as for the composites)",
+    )
     p.add_argument(
         "--color-layers",
         default="auto",
         metavar="auto|none|PATH",
-        help="the colour camera's render of the frame (auto: LAYERS' `_color.exr` sibling if there)",
+        help="the colour camera's render of the frame, which then makes every colour (auto: LAYERS' "
+        "`_color.exr` sibling if there; a geometry depth view needs it)",
     )
     return p
 
@@ -134,11 +139,11 @@ def run(args) -> int:
         made = write_bank(args.synthetic_bank, seed=args.seed)
         folders = {k: v if v is not None else made[k] for k, v in folders.items()}
     bank = AugmentationBank.from_folders(**folders)
-    args.out.mkdir(parents=True, exist_ok=True)
     tiles = []
     for i in range(args.n):
         seed = args.seed + i
         s = composite(layers, seed=seed, bank=bank, config=config, color_layers=color_layers)
+        args.out.mkdir(parents=True, exist_ok=True)  # after the first composite: no empty folder on errors
         for key in ("color", "color_on_depth", "depth", "mask"):
             if s[key] is not None:  # no colour view with color.color_view=false
                 _write_png(args.out / f"{i:03d}_{key}.png", s[key])

@@ -771,7 +771,7 @@ def _require_shading(L: dict) -> None:
         raise LayerError(
             "layers: no colour was rendered (a geometry view, render.depth_view: geometry, leaves "
             "its colour and light layers zero): composite it with the colour camera's render "
-            "(color_layers=, the {frame}_color.exr beside it)"
+            "(color_layers= or --color-layers: the {frame}_color.exr beside it)"
         )
 
 

@@ -8,6 +8,7 @@ import numpy as np
 from generator.compositing.cli import main
 from generator.compositing.compositor import AugmentationBank, chroma_export, composite
 from generator.compositing.synthetic import hand_object_layers, write_bank
+from generator.dataset.layers import SHADING_LAYERS
 
 
 def test_cli_writes_samples_sheet_and_chroma(tmp_path, capsys):
@@ -74,6 +75,12 @@ def test_cli_errors_are_clear(tmp_path, capsys):
     np.savez(bad, **layers)
     assert main([str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "normal" in capsys.readouterr().err
+    geometry = hand_object_layers(64, 48)  # a geometry view's: no colour or light
+    geometry.update({k: np.zeros_like(geometry[k]) for k in SHADING_LAYERS})
+    np.savez(tmp_path / "geometry.npz", **geometry)
+    assert main([str(tmp_path / "geometry.npz"), "--out", str(tmp_path / "o"), "--color-layers", "none"]) == 2
+    assert "--color-layers" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()  # nothing left behind by a failed run
 
 
 def test_cli_without_colour_view(tmp_path):
