@@ -28,14 +28,17 @@ Two figures, both printed by a plain run, with the targets (>= 200/s at 320x240,
   captured backgrounds.
 
 Reported: the best of several rounds (composites/s, wall clock, so that other load on the machine
-inflates it least), the CPU-time rate, stage shares (today's figure).
+inflates it least), the CPU-time rate, stage shares (today's figure). A ratio of two paths or
+trees is the median of their per-round ratios, with the range (`per_round_ratios`): this host has
+fast and slow phases seconds long, so each one's best round may fall in different phases.
 Prints `FIGURE name value unit` lines for make bench.
 
 `--against REV` measures this tree (kernels and numpy path) and git revision REV (exported to a
-temporary folder; its numpy path and its kernels) in ONE run: four worker processes take turns on
-the same samples, so that machine load hits all alike; it prints the rates and the ratios. With
-`--production` it does so on the production figure, else on today's; `--production` alone prints
-only the production figure.
+temporary folder; its numpy path and its kernels) in ONE run: four worker processes on the same
+samples, each pair (this tree's kernels and REV's, this tree's numpy path and REV's) timed side by
+side, one worker per CPU, swapped every round, so that machine load hits both alike; it prints the
+rates and the medians of the per-round ratios. With `--production` it does so on the production
+figure, else on today's; `--production` alone prints only the production figure.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA
     os.environ[var] = "1"  # one core, before numpy loads
 
 import argparse  # noqa: E402
+import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
@@ -181,7 +185,8 @@ class ProductionViews:
 def bench_production(w: int, h: int, bank: AugmentationBank, n: int, rounds: int, warm: int) -> dict:
     """Seconds per production sample (one composite per render, the catalogue bank), wall and CPU,
     best of `rounds` rounds of `n`, per compositor path (compiled kernels, numpy reference),
-    interleaved round by round in this process so that machine load hits both alike. `warm`
+    interleaved round by round in this process so that machine load hits both alike, and the
+    rounds' numpy / kernel ratios (`speedups`). `warm`
     samples first (numba load, the bank's cache filled as a long-running worker's is); PNG
     encoding is not counted (timed apart, it is the shard writer's)."""
     from generator.compositing._kernel import ENV
@@ -191,6 +196,7 @@ def bench_production(w: int, h: int, bank: AugmentationBank, n: int, rounds: int
     for s in range(warm):
         render.sample(10_000_000 + s, bank)
     best = {k: [float("inf"), float("inf")] for k in ("numba", "numpy")}
+    cpus: dict[str, list[float]] = {k: [] for k in best}
     for r in range(rounds):
         for kernel in best:
             os.environ[ENV] = kernel
@@ -199,6 +205,7 @@ def bench_production(w: int, h: int, bank: AugmentationBank, n: int, rounds: int
                 out = render.sample(1000 * r + s, bank)
             wall, cpu = (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
             best[kernel] = [min(best[kernel][0], wall), min(best[kernel][1], cpu)]
+            cpus[kernel].append(cpu)
     shares = {}
     for kernel in best:  # stage shares, one more round per path (timing each stage costs a little)
         os.environ[ENV] = kernel
@@ -212,7 +219,8 @@ def bench_production(w: int, h: int, bank: AugmentationBank, n: int, rounds: int
     for name in ("color", "color_on_depth", "depth", "mask"):
         encode_png(out[name])
     png = time.perf_counter() - t0
-    return dict(best=best, shares=shares, read=render.read_s, png=png)
+    speedups = per_round_ratios(cpus, "numpy", "numba")
+    return dict(best=best, speedups=speedups, shares=shares, read=render.read_s, png=png)
 
 
 def fill_time(bank: AugmentationBank, w: int, h: int) -> tuple[float, int]:
@@ -262,7 +270,8 @@ def bench_size(w: int, h: int, bank: AugmentationBank, n: int, rounds: int, conf
 
 
 def worker(tree: str, mode: str) -> None:
-    """Serve `W H N` requests on stdin: N samples, print wall and CPU seconds each. mode
+    """Serve `W H N [BASE]` requests on stdin: N samples (seeds BASE.., default 1000), print wall
+    and CPU seconds each. mode
     `synthetic`: today's figure (one synthetic render composited many times, a small bank);
     `production`: one composite per real render from the catalogue bank (`ProductionRender`)."""
     import generator
@@ -288,17 +297,92 @@ def worker(tree: str, mode: str) -> None:
                 f(10_000_000 + s)
         print("ready", flush=True)
         for line in sys.stdin:
-            w, h, n = (int(x) for x in line.split())
+            w, h, n, *base = (int(x) for x in line.split())
+            base = base[0] if base else 1000
             t0, c0 = time.perf_counter(), time.process_time()
             for s in range(n):
-                step[(w, h)](1000 + s)
+                step[(w, h)](base + s)
             print((time.perf_counter() - t0) / n, (time.process_time() - c0) / n, flush=True)
 
 
+WARM_PER_TURN = 2
+"""Untimed composites a worker makes at the start of each of its turns in `against`: between its
+turns it waits, and a build's worker, compositing one render after another, does not."""
+
+PAIRS = (("numba", "{rev}_numba"), ("numpy", "{rev}"))
+"""`against`'s pairs: each is timed side by side, one worker per CPU (this tree's kernels with
+REV's kernels, this tree's numpy path with REV's numpy path)."""
+
+
+def per_round_ratios(times: dict[str, list[float]], num: str, den: str) -> list[float]:
+    """times[num][r] / times[den][r] for every round r."""
+    return [a / b for a, b in zip(times[num], times[den])]
+
+
+def ratio_text(ratios: list[float]) -> str:
+    """`1.02x (0.97-1.05)`: the median of per-round ratios and their range."""
+    return f"{statistics.median(ratios):.2f}x ({min(ratios):.2f}-{max(ratios):.2f})"
+
+
+def report_against(rev: str, mode: str, size, n: int, rounds: int, cpus: dict) -> None:
+    """Print `against`'s rates (best rounds) and ratios for one size; cpus: CPU seconds per
+    composite per round, per worker. The ratio of a pair is the median of its per-round ratios
+    (timed side by side); the kernels over REV's numpy path crosses pairs: the ratio of medians."""
+    w, h = size
+    text = ", ".join(f"{name}: {1 / min(t):.1f}/s" for name, t in cpus.items())
+    own, numpy_path = per_round_ratios(cpus, f"{rev}_numba", "numba"), per_round_ratios(cpus, rev, "numpy")
+    cross = statistics.median(cpus[rev]) / statistics.median(cpus["numba"])
+    print(f"{w}x{h} {mode}, {rounds} rounds of {n}, each pair side by side on the two CPUs (best "
+          f"round, CPU time: {text}); over {rev}'s kernels {ratio_text(own)}, over {rev}'s numpy "
+          f"path {ratio_text(numpy_path)} on the numpy path and {cross:.2f}x with the kernels "
+          f"(medians of the rounds, range); target {TARGETS[(w, h)]:.0f}/s")  # fmt: skip
+    tag = "" if mode == "synthetic" else "production_"
+    for name, values in ((f"kernel_speedup_vs_{rev}_kernels", own), (f"numpy_speedup_vs_{rev}", numpy_path)):
+        print(f"FIGURE composite_{tag}{w}x{h}_{name} {statistics.median(values):.2f} x")
+        print(f"FIGURE composite_{tag}{w}x{h}_{name}_min {min(values):.2f} x")
+        print(f"FIGURE composite_{tag}{w}x{h}_{name}_max {max(values):.2f} x")
+    print(f"FIGURE composite_{tag}{w}x{h}_speedup_vs_{rev} {cross:.2f} x")
+    for name in cpus:
+        print(f"FIGURE composite_{tag}{w}x{h}_cpu_per_s_{name} {1 / min(cpus[name]):.1f} composites/s")
+
+
+def _request(p, w: int, h: int, n: int, base: int) -> None:
+    p.stdin.write(f"{w} {h} {n} {base}\n")
+    p.stdin.flush()
+
+
+def _answer(p) -> tuple[float, float]:
+    wall, cpu = (float(x) for x in p.stdout.readline().split())
+    return wall, cpu
+
+
+def timed_pair(
+    procs: dict, pair: tuple[str, str], cpus: tuple[int, int], w: int, h: int, n: int
+) -> list[float]:
+    """CPU seconds per composite of the two workers of `pair`, run at the same time, each pinned
+    to its CPU of `cpus` (after `WARM_PER_TURN` untimed composites, also side by side)."""
+    for name, cpu in zip(pair, cpus):
+        os.sched_setaffinity(procs[name].pid, {cpu})
+    out = []
+    for count, base, keep in ((WARM_PER_TURN, 900_000, False), (n, 1000, True)):  # warm-up: seeds not timed
+        for name in pair:
+            _request(procs[name], w, h, count, base)
+        times = [_answer(procs[name])[1] for name in pair]
+        if keep:
+            out = times
+    return out
+
+
 def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
-    """This tree (compiled kernels, and the numpy reference path) against git revision `rev`,
-    interleaved round by round (best of `rounds`), in `mode` (see `worker`)."""
+    """This tree (compiled kernels, and the numpy reference path) against git revision `rev`, in
+    `mode` (see `worker`). Each pair of `PAIRS` is timed side by side, one worker per CPU,
+    swapped every round, so that whatever slows the host slows both (taking turns, a tree
+    against itself read 0.78-1.07x: this host has slow phases seconds long, and a worker that
+    waited starts slow); the ratios are the medians of the per-round ratios, with their range."""
     root = Path(__file__).resolve().parent.parent
+    cores = sorted(os.sched_getaffinity(0))
+    if len(cores) < 2:
+        raise SystemExit("--against needs two CPUs: it times each pair side by side")
     with tempfile.TemporaryDirectory() as tmp:
         export(rev, Path(tmp), ("generator", "handmodel"))
         trees = {"numba": (str(root), "numba"), "numpy": (str(root), "numpy"), rev: (tmp, "numpy")}
@@ -314,34 +398,19 @@ def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
             )  # fmt: skip
             for name, (tree, kernel) in trees.items()
         }
+        pairs = [tuple(x.format(rev=rev) for x in pair) for pair in PAIRS]
         try:
             for name, p in procs.items():
                 if p.stdout.readline().strip() != "ready":
                     raise SystemExit(f"the worker for {name} failed")
-            for (w, h), n in (((320, 240), 30), ((640, 480), 10)):
-                best = {name: [float("inf"), float("inf")] for name in procs}
-                for _ in range(rounds):
-                    for name, p in procs.items():
-                        p.stdin.write(f"{w} {h} {n}\n")
-                        p.stdin.flush()
-                        wall, cpu = (float(x) for x in p.stdout.readline().split())
-                        best[name] = [min(best[name][0], wall), min(best[name][1], cpu)]
-                text = ", ".join(
-                    f"{name}: {1 / b[0]:.1f}/s wall, {1 / b[1]:.1f}/s CPU-time" for name, b in best.items()
-                )
-                ratio = best[rev][1] / best["numba"][1]
-                ratio_np = best[rev][1] / best["numpy"][1]
-                ratio_k = best[f"{rev}_numba"][1] / best["numba"][1]
-                print(f"{w}x{h} {mode}, best of {rounds} interleaved rounds of {n}: {text}; speed-up over "
-                      f"{rev}'s numpy path {ratio:.2f}x with the kernels, {ratio_np:.2f}x on the numpy path; "
-                      f"over {rev}'s kernels {ratio_k:.2f}x (CPU time); "
-                      f"target {TARGETS[(w, h)]:.0f}/s")  # fmt: skip
-                tag = "" if mode == "synthetic" else "production_"
-                print(f"FIGURE composite_{tag}{w}x{h}_speedup_vs_{rev} {ratio:.2f} x")
-                print(f"FIGURE composite_{tag}{w}x{h}_numpy_speedup_vs_{rev} {ratio_np:.2f} x")
-                print(f"FIGURE composite_{tag}{w}x{h}_kernel_speedup_vs_{rev}_kernels {ratio_k:.2f} x")
-                for name, b in best.items():
-                    print(f"FIGURE composite_{tag}{w}x{h}_cpu_per_s_{name} {1 / b[1]:.1f} composites/s")
+            for (w, h), n in (((320, 240), 30), ((640, 480), 12)):
+                cpus: dict[str, list[float]] = {name: [] for name in procs}
+                for r in range(rounds):
+                    for pair in pairs:
+                        on = (cores[0], cores[1]) if r % 2 == 0 else (cores[1], cores[0])
+                        for name, t in zip(pair, timed_pair(procs, pair, on, w, h, n)):
+                            cpus[name].append(t)
+                report_against(rev, mode, (w, h), n, rounds, cpus)
         finally:
             for p in procs.values():
                 p.stdin.close()
@@ -411,9 +480,10 @@ def production(n: int, rounds: int) -> None:
             print("  stage shares: " + ", ".join(f"{k} {v * 100:.0f}%" for k, v in shares.items()))
             for k, v in shares.items():
                 print(f"FIGURE composite_production_{kernel}_{w}x{h}_share_{k} {v * 100:.1f} %")
-        ratio = r["best"]["numpy"][1] / r["best"]["numba"][1]
+        ratio = statistics.median(r["speedups"])
         print(
-            f"{w}x{h} production: kernels / numpy {ratio:.2f}x (CPU time, same run). Not counted: EXR "
+            f"{w}x{h} production: kernels over numpy {ratio_text(r['speedups'])} (CPU time, median of "
+            f"the rounds' ratios, same run). Not counted: EXR "
             f"decode {r['read'] * 1e3:.1f} ms per view, PNG encoding {r['png'] * 1e3:.1f} ms per sample; "
             f"decoding the whole catalogue once per worker process (its shards' banks share it) "
             f"{fill:.2f} s ({nbytes / 2**20:.0f} MB cached; {fill / 400 * 1e3:.2f} ms per sample if "
@@ -439,7 +509,7 @@ def main() -> None:
     args = parser.parse_args()
     cv2.setNumThreads(1)
     if args.against:
-        against(args.against, 3 if args.quick else 6, "production" if args.production else "synthetic")
+        against(args.against, 10 if args.quick else 20, "production" if args.production else "synthetic")
         return
     n, rounds = (40, 3) if args.quick else (200, 5)
     production(n, rounds)

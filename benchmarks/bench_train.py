@@ -18,7 +18,8 @@ Timed per sample after `--composite-warmup` untimed ones.
 `--against REV` times only that loader, in this tree and in git revision REV (exported into a
 temporary folder) in ONE run: one worker process per tree, each writing its shard with its own
 tree's codec (each tree reads what its own build writes) from the same cached render; the workers
-take turns, round by round, so that load from other processes hits both alike. Prints samples/s,
+run side by side, one per CPU, swapped round by round, so that load from other processes hits both
+alike. Prints samples/s,
 per-sample median / p10 / p90 and the raw bytes per sample of each tree, and the ratios this tree /
 REV; skips the rest of the benchmark.
 
@@ -262,9 +263,12 @@ def loader_stats(per: list[float]) -> dict:
 
 def against(rev: str, a: argparse.Namespace) -> None:
     """The compositing loader of this tree against git revision `rev`'s: one worker per tree,
-    4 rounds of 16 samples each (`--quick`: 3 of 8), taking turns; which goes first alternates
-    from round to round, so that neither always follows the other's cache-warming or load."""
-    rounds, n = (3, 8) if a.quick else (4, 16)
+    6 rounds of 16 samples each (`--quick`: 4 of 8), the two workers side by side, one per CPU,
+    swapped every round, so that whatever slows the host slows both (taking turns, this host's
+    slow phases, seconds long, and a waiting worker's cold start fall on one tree more than the
+    other: the compositor's benchmark read 0.78-1.07x for a tree against itself); with one CPU
+    they take turns, which goes first alternating from round to round."""
+    rounds, n = (4, 8) if a.quick else (6, 16)  # even: each tree as often on each CPU
     try:  # once, here: the workers find it cached rather than both rendering it
         real_views(640, 480)
     except Exception as err:  # noqa: BLE001 - the workers fall back to stick-hand layers
@@ -275,8 +279,9 @@ def against(rev: str, a: argparse.Namespace) -> None:
         trees = {"this": str(REPO), "rev": str(rev_tree)}
         cwd = Path(tmp) / "cwd"  # neither tree's folder, so that nothing is imported from the cwd
         cwd.mkdir()
+        # one thread each: the two workers run side by side, one per CPU
         args = ["--composite-warmup", str(a.composite_warmup), "--raw-samples", str(a.raw_samples),
-                "--threads", str(a.threads), "--bank", bank]  # fmt: skip
+                "--threads", "1", "--bank", bank]  # fmt: skip
         procs = {
             name: subprocess.Popen(
                 [sys.executable, __file__, "--loader-worker", tree, *args],
@@ -290,8 +295,19 @@ def against(rev: str, a: argparse.Namespace) -> None:
         try:
             info = {name: _reply(name, p, ready=True) for name, p in procs.items()}
             per: dict = {name: [] for name in procs}
+            cores = sorted(os.sched_getaffinity(0))
             for r in range(rounds):
-                for name in list(procs)[:: 1 if r % 2 == 0 else -1]:
+                order = list(procs)[:: 1 if r % 2 == 0 else -1]
+                if len(cores) >= 2:  # side by side, one CPU each, swapped every round
+                    for name, cpu in zip(order, cores):
+                        os.sched_setaffinity(procs[name].pid, {cpu})
+                    for name in order:
+                        procs[name].stdin.write(f"{n}\n")
+                        procs[name].stdin.flush()
+                    for name in order:
+                        per[name] += _reply(name, procs[name])
+                    continue
+                for name in order:  # one CPU: taking turns
                     procs[name].stdin.write(f"{n}\n")
                     procs[name].stdin.flush()
                     per[name] += _reply(name, procs[name])
@@ -302,18 +318,24 @@ def against(rev: str, a: argparse.Namespace) -> None:
     stats = {name: loader_stats(v) for name, v in per.items()}
     this, base = stats["this"], stats["rev"]
     print(f"halnet compositing on the fly, 640x480, catalogue bank, one worker per tree, {rounds} "
-          f"interleaved rounds of {n} samples after {a.composite_warmup} warm-up, load average "
+          f"rounds of {n} samples side by side after {a.composite_warmup} warm-up, load average "
           f"{os.getloadavg()}:")  # fmt: skip
     for name, label in (("this", "this tree"), ("rev", rev)):
         s, (_, nbytes, source) = stats[name], info[name]
         print(f"  {label}: {s['rate']:.2f} samples/s; per sample median {s['median']:.0f} ms, p10 "
               f"{s['p10']:.0f}, p90 {s['p90']:.0f}; raw layers {int(nbytes) / 2**20:.2f} MiB per "
               f"sample ({source})")  # fmt: skip
+    # both trees prepare the same samples in the same order, side by side: sample i's two times
+    # met the same load, and their ratio cancels what the sample itself costs (a first decode)
+    paired = [b / t for t, b in zip(per["this"], per["rev"])]
+    q = statistics.quantiles(paired, n=4)
     print(f"  this tree / {rev}: median per sample {this['median'] / base['median']:.2f}x, samples/s "
-          f"{this['rate'] / base['rate']:.2f}x")  # fmt: skip
+          f"{this['rate'] / base['rate']:.2f}x; speed-up, the median of the samples' paired ratios "
+          f"({rev} / this tree): {statistics.median(paired):.2f}x "
+          f"(quartiles {q[0]:.2f}-{q[2]:.2f})")  # fmt: skip
     for name, s in stats.items():
         figure(f"halnet_composite_loader_ms_per_sample_median_{name}", s["median"], "ms")
-    figure("halnet_composite_loader_speedup_against_rev", base["median"] / this["median"], "x")
+    figure("halnet_composite_loader_speedup_against_rev", statistics.median(paired), "x")
 
 
 def main(argv: list[str] | None = None) -> int:
