@@ -15,8 +15,9 @@ view a geometry view, as builds render; rendered once into its cache), so that t
 mix of views a build encodes (the chest camera's raw sample is about three times head_centre's),
 encoded with `codec.encode_raw_sample` and decoded with `decode_raw_sample` and
 `decode_raw_color_layers`; per camera the best of several rounds, the figure their mean.
-`--raw-against REV` times git revision REV's codec on the same layers in the same run, rounds
-interleaved between two worker processes.
+`--raw-against REV` times git revision REV's codec on the same layers in the same run: two worker
+processes side by side, one per CPU, swapped every round; the ratios are the medians of the
+rounds' ratios.
 """
 
 from __future__ import annotations
@@ -236,12 +237,28 @@ def raw_layers(rounds: int, per_round: int, against: str | None) -> None:
         best = {
             name: np.full((len(cameras), 3), np.inf) for name in trees
         }  # per camera: encode, decode, bytes
-        for _ in range(rounds):
-            for name, proc in procs.items():
+        per_round_means = {name: [] for name in trees}  # per round: the cameras' mean
+
+        def collect(name: str, proc) -> None:
+            got = np.array(proc.stdout.readline().split(), float).reshape(len(cameras), 3)
+            best[name] = np.minimum(best[name], got)
+            per_round_means[name].append(got.mean(axis=0))
+
+        cores = sorted(os.sched_getaffinity(0))
+        side_by_side = len(procs) == 2 and len(cores) >= 2
+        for r in range(rounds):
+            order = list(procs.items())[:: 1 if r % 2 == 0 else -1]
+            if side_by_side:  # one CPU each, swapped every round: load hits both alike
+                for (_, proc), cpu in zip(order, cores):
+                    os.sched_setaffinity(proc.pid, {cpu})
+            for name, proc in order:
                 proc.stdin.write(f"{per_round}\n")
                 proc.stdin.flush()
-                got = np.array(proc.stdout.readline().split(), float).reshape(len(cameras), 3)
-                best[name] = np.minimum(best[name], got)
+                if not side_by_side:  # one at a time
+                    collect(name, proc)
+            if side_by_side:
+                for name, proc in order:
+                    collect(name, proc)
         for proc in procs.values():
             proc.stdin.close()
             proc.wait()
@@ -258,11 +275,12 @@ def raw_layers(rounds: int, per_round: int, against: str | None) -> None:
     print(f"FIGURE raw_sample_encode_640x480 {enc * 1e3:.1f} ms")
     print(f"FIGURE raw_sample_decode_640x480 {dec * 1e3:.1f} ms")
     if against:
-        enc0, dec0, size0 = best[against]
-        ratios = f"bytes {size / size0:.3f}x, encode {enc / enc0:.3f}x, decode {dec / dec0:.3f}x"
-        print(f"against {against}: {ratios}")
-        print(f"FIGURE raw_sample_decode_against_rev {dec / dec0:.3f} x")
-        print(f"FIGURE raw_sample_encode_against_rev {enc / enc0:.3f} x")
+        # per round, this tree over REV (timed side by side), the cameras' means; the median
+        ratio = np.median(np.array(per_round_means["this tree"]) / np.array(per_round_means[against]), axis=0)
+        ratios = f"bytes {ratio[2]:.3f}x, encode {ratio[0]:.3f}x, decode {ratio[1]:.3f}x"
+        print(f"against {against} (medians of {rounds} rounds side by side): {ratios}")
+        print(f"FIGURE raw_sample_decode_against_rev {ratio[1]:.3f} x")
+        print(f"FIGURE raw_sample_encode_against_rev {ratio[0]:.3f} x")
 
 
 def main() -> None:
@@ -281,7 +299,8 @@ def main() -> None:
             run(n, width, height)
         png_synthetic(n // 2, 320, 240)
         png_production(8 if args.quick else 24)
-    raw_layers(rounds=3 if args.quick else 5, per_round=3, against=args.raw_against)
+    # an even number of rounds: with --raw-against, each tree as often on each CPU
+    raw_layers(rounds=4 if args.quick else 6, per_round=3, against=args.raw_against)
 
 
 if __name__ == "__main__":
