@@ -62,7 +62,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--worker":
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 from real_render import real_render, real_views  # noqa: E402
-from revisions import export, require_tree  # noqa: E402
+from revisions import export, pin_side_by_side, require_tree  # noqa: E402
 
 try:  # this tree's layout
     from generator.compositing.bank import AugmentationBank
@@ -356,13 +356,10 @@ def _answer(p) -> tuple[float, float]:
     return wall, cpu
 
 
-def timed_pair(
-    procs: dict, pair: tuple[str, str], cpus: tuple[int, int], w: int, h: int, n: int
-) -> list[float]:
-    """CPU seconds per composite of the two workers of `pair`, run at the same time, each pinned
-    to its CPU of `cpus` (after `WARM_PER_TURN` untimed composites, also side by side)."""
-    for name, cpu in zip(pair, cpus):
-        os.sched_setaffinity(procs[name].pid, {cpu})
+def timed_pair(procs: dict, pair: tuple[str, str], r: int, w: int, h: int, n: int) -> list[float]:
+    """CPU seconds per composite of the two workers of `pair` in round `r`, run at the same time,
+    one per CPU (`pin_side_by_side`), after `WARM_PER_TURN` untimed composites, also side by side."""
+    pin_side_by_side([procs[name].pid for name in pair], r)
     out = []
     for count, base, keep in ((WARM_PER_TURN, 900_000, False), (n, 1000, True)):  # warm-up: seeds not timed
         for name in pair:
@@ -380,8 +377,7 @@ def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
     against itself read 0.78-1.07x: this host has slow phases seconds long, and a worker that
     waited starts slow); the ratios are the medians of the per-round ratios, with their range."""
     root = Path(__file__).resolve().parent.parent
-    cores = sorted(os.sched_getaffinity(0))
-    if len(cores) < 2:
+    if len(os.sched_getaffinity(0)) < 2:
         raise SystemExit("--against needs two CPUs: it times each pair side by side")
     with tempfile.TemporaryDirectory() as tmp:
         export(rev, Path(tmp), ("generator", "handmodel"))
@@ -407,8 +403,7 @@ def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
                 cpus: dict[str, list[float]] = {name: [] for name in procs}
                 for r in range(rounds):
                     for pair in pairs:
-                        on = (cores[0], cores[1]) if r % 2 == 0 else (cores[1], cores[0])
-                        for name, t in zip(pair, timed_pair(procs, pair, on, w, h, n)):
+                        for name, t in zip(pair, timed_pair(procs, pair, r, w, h, n)):
                             cpus[name].append(t)
                 report_against(rev, mode, (w, h), n, rounds, cpus)
         finally:

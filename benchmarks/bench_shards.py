@@ -42,7 +42,7 @@ if __name__ == "__main__" and len(sys.argv) == 3 and sys.argv[1] == "--raw-worke
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
-from revisions import export, require_tree  # noqa: E402
+from revisions import export, pin_side_by_side, require_tree  # noqa: E402
 
 from generator.dataset import codec  # noqa: E402
 from generator.dataset import shards as sh  # noqa: E402
@@ -244,13 +244,10 @@ def raw_layers(rounds: int, per_round: int, against: str | None) -> None:
             best[name] = np.minimum(best[name], got)
             per_round_means[name].append(got.mean(axis=0))
 
-        cores = sorted(os.sched_getaffinity(0))
-        side_by_side = len(procs) == 2 and len(cores) >= 2
         for r in range(rounds):
             order = list(procs.items())[:: 1 if r % 2 == 0 else -1]
-            if side_by_side:  # one CPU each, swapped every round: load hits both alike
-                for (_, proc), cpu in zip(order, cores):
-                    os.sched_setaffinity(proc.pid, {cpu})
+            # one CPU each, swapped every round: load hits both alike
+            side_by_side = pin_side_by_side([proc.pid for proc in procs.values()], r)
             for name, proc in order:
                 proc.stdin.write(f"{per_round}\n")
                 proc.stdin.flush()

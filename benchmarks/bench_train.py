@@ -48,7 +48,7 @@ else:
     sys.path.insert(0, str(REPO))
 
 from real_render import real_views  # noqa: E402
-from revisions import export, require_tree  # noqa: E402
+from revisions import export, pin_side_by_side, require_tree  # noqa: E402
 
 from generator.config import from_dict  # noqa: E402
 from training import train_halnet, train_jornet  # noqa: E402
@@ -295,12 +295,9 @@ def against(rev: str, a: argparse.Namespace) -> None:
         try:
             info = {name: _reply(name, p, ready=True) for name, p in procs.items()}
             per: dict = {name: [] for name in procs}
-            cores = sorted(os.sched_getaffinity(0))
             for r in range(rounds):
                 order = list(procs)[:: 1 if r % 2 == 0 else -1]
-                if len(cores) >= 2:  # side by side, one CPU each, swapped every round
-                    for name, cpu in zip(order, cores):
-                        os.sched_setaffinity(procs[name].pid, {cpu})
+                if pin_side_by_side([p.pid for p in procs.values()], r):  # side by side, one CPU each
                     for name in order:
                         procs[name].stdin.write(f"{n}\n")
                         procs[name].stdin.flush()

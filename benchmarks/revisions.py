@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 from pathlib import Path
 
@@ -22,3 +23,16 @@ def require_tree(tree: str, *modules) -> None:
     for module in modules:
         if not Path(module.__file__).resolve().is_relative_to(Path(tree).resolve()):
             raise SystemExit(f"worker for {tree} imported {module.__name__} from {module.__file__}")
+
+
+def pin_side_by_side(pids: list[int], round_index: int) -> bool:
+    """Pin two processes (`pids`) to this process's first two CPUs, one each, the order swapped
+    on odd rounds, so that two trees timed at the same time meet the same host load and each
+    CPU as often (an even number of rounds). False, and nothing pinned, with fewer than two CPUs:
+    the caller then times them one at a time."""
+    cores = sorted(os.sched_getaffinity(0))[:2]
+    if len(cores) < 2 or len(pids) != 2:
+        return False
+    for pid, cpu in zip(pids, cores if round_index % 2 == 0 else cores[::-1]):
+        os.sched_setaffinity(pid, {cpu})
+    return True
