@@ -29,7 +29,7 @@ Two figures, both printed by a plain run, with the targets (>= 200/s at 320x240,
 
 Reported: the best of several rounds (composites/s, wall clock, so that other load on the machine
 inflates it least), the CPU-time rate, stage shares (today's figure). A ratio of two paths or
-trees is the median of their per-round ratios, with the range (`per_round_ratios`): this host has
+trees is the median of their per-round ratios, with the quartiles (`per_round_ratios`): this host has
 fast and slow phases seconds long, so each one's best round may fall in different phases.
 Prints `FIGURE name value unit` lines for make bench.
 
@@ -320,8 +320,9 @@ def per_round_ratios(times: dict[str, list[float]], num: str, den: str) -> list[
 
 
 def ratio_text(ratios: list[float]) -> str:
-    """`1.02x (0.97-1.05)`: the median of per-round ratios and their range."""
-    return f"{statistics.median(ratios):.2f}x ({min(ratios):.2f}-{max(ratios):.2f})"
+    """`1.02x (quartiles 0.97-1.05)`: the median of per-round ratios and their quartiles."""
+    q = statistics.quantiles(ratios, n=4)
+    return f"{statistics.median(ratios):.2f}x (quartiles {q[0]:.2f}-{q[2]:.2f})"
 
 
 def report_against(rev: str, mode: str, size, n: int, rounds: int, cpus: dict) -> None:
@@ -335,13 +336,13 @@ def report_against(rev: str, mode: str, size, n: int, rounds: int, cpus: dict) -
     print(f"{w}x{h} {mode}, {rounds} rounds of {n}, each pair side by side on the two CPUs (best "
           f"round, CPU time: {text}); over {rev}'s kernels {ratio_text(own)}, over {rev}'s numpy "
           f"path {ratio_text(numpy_path)} on the numpy path and {cross:.2f}x with the kernels "
-          f"(medians of the rounds, range); target {TARGETS[(w, h)]:.0f}/s")  # fmt: skip
+          f"(medians of the rounds); target {TARGETS[(w, h)]:.0f}/s")  # fmt: skip
     tag = "" if mode == "synthetic" else "production_"
     for name, values in ((f"kernel_speedup_vs_{rev}_kernels", own), (f"numpy_speedup_vs_{rev}", numpy_path)):
         print(f"FIGURE composite_{tag}{w}x{h}_{name} {statistics.median(values):.2f} x")
         print(f"FIGURE composite_{tag}{w}x{h}_{name}_min {min(values):.2f} x")
         print(f"FIGURE composite_{tag}{w}x{h}_{name}_max {max(values):.2f} x")
-    print(f"FIGURE composite_{tag}{w}x{h}_speedup_vs_{rev} {cross:.2f} x")
+    print(f"FIGURE composite_{tag}{w}x{h}_speedup_vs_{rev} {cross:.2f} x")  # ratio of medians
     for name in cpus:
         print(f"FIGURE composite_{tag}{w}x{h}_cpu_per_s_{name} {1 / min(cpus[name]):.1f} composites/s")
 
@@ -504,7 +505,7 @@ def main() -> None:
     args = parser.parse_args()
     cv2.setNumThreads(1)
     if args.against:
-        against(args.against, 10 if args.quick else 20, "production" if args.production else "synthetic")
+        against(args.against, 20 if args.quick else 40, "production" if args.production else "synthetic")
         return
     n, rounds = (40, 3) if args.quick else (200, 5)
     production(n, rounds)
