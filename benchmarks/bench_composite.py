@@ -62,7 +62,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--worker":
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 from real_render import real_render, real_views  # noqa: E402
-from revisions import export, pin_side_by_side, require_tree  # noqa: E402
+from revisions import export, one_round, pin_side_by_side, require_tree  # noqa: E402
 
 try:  # this tree's layout
     from generator.compositing.bank import AugmentationBank
@@ -347,28 +347,30 @@ def report_against(rev: str, mode: str, size, n: int, rounds: int, cpus: dict) -
         print(f"FIGURE composite_{tag}{w}x{h}_cpu_per_s_{name} {1 / min(cpus[name]):.1f} composites/s")
 
 
-def _request(p, w: int, h: int, n: int, base: int) -> None:
-    p.stdin.write(f"{w} {h} {n} {base}\n")
-    p.stdin.flush()
+def side_by_side_composites(procs: dict, names: list[str], w: int, h: int, n: int, base: int) -> dict:
+    """{name: CPU seconds per composite} of the workers `names`, each asked at the same time for
+    n composites at w x h from seed `base` on."""
+    cpu: dict[str, float] = {}
 
+    def ask(name: str) -> None:
+        procs[name].stdin.write(f"{w} {h} {n} {base}\n")
+        procs[name].stdin.flush()
 
-def _answer(p) -> tuple[float, float]:
-    wall, cpu = (float(x) for x in p.stdout.readline().split())
-    return wall, cpu
+    def answer(name: str) -> None:
+        cpu[name] = float(procs[name].stdout.readline().split()[1])  # (wall, CPU) seconds
+
+    one_round(names, ask, answer, side_by_side=True)
+    return cpu
 
 
 def timed_pair(procs: dict, pair: tuple[str, str], r: int, w: int, h: int, n: int) -> list[float]:
     """CPU seconds per composite of the two workers of `pair` in round `r`, run at the same time,
-    one per CPU (`pin_side_by_side`), after `WARM_PER_TURN` untimed composites, also side by side."""
+    one per CPU (`pin_side_by_side`), after `WARM_PER_TURN` untimed composites (on seeds the
+    timed ones do not draw), also side by side."""
     pin_side_by_side([procs[name].pid for name in pair], r)
-    out = []
-    for count, base, keep in ((WARM_PER_TURN, 900_000, False), (n, 1000, True)):  # warm-up: seeds not timed
-        for name in pair:
-            _request(procs[name], w, h, count, base)
-        times = [_answer(procs[name])[1] for name in pair]
-        if keep:
-            out = times
-    return out
+    side_by_side_composites(procs, list(pair), w, h, WARM_PER_TURN, 900_000)
+    cpu = side_by_side_composites(procs, list(pair), w, h, n, 1000)
+    return [cpu[name] for name in pair]
 
 
 def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
@@ -376,7 +378,7 @@ def against(rev: str, rounds: int, mode: str = "synthetic") -> None:
     `mode` (see `worker`). Each pair of `PAIRS` is timed side by side, one worker per CPU,
     swapped every round, so that whatever slows the host slows both (taking turns, a tree
     against itself read 0.78-1.07x: this host has slow phases seconds long, and a worker that
-    waited starts slow); the ratios are the medians of the per-round ratios, with their range."""
+    waited starts slow); the ratios are the medians of the per-round ratios, with their quartiles."""
     root = Path(__file__).resolve().parent.parent
     if len(os.sched_getaffinity(0)) < 2:
         raise SystemExit("--against needs two CPUs: it times each pair side by side")

@@ -42,7 +42,7 @@ if __name__ == "__main__" and len(sys.argv) == 3 and sys.argv[1] == "--raw-worke
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
-from revisions import export, pin_side_by_side, require_tree  # noqa: E402
+from revisions import export, one_round, pin_side_by_side, require_tree  # noqa: E402
 
 from generator.dataset import codec  # noqa: E402
 from generator.dataset import shards as sh  # noqa: E402
@@ -239,23 +239,19 @@ def raw_layers(rounds: int, per_round: int, against: str | None) -> None:
         }  # per camera: encode, decode, bytes
         per_round_means = {name: [] for name in trees}  # per round: the cameras' mean
 
-        def collect(name: str, proc) -> None:
-            got = np.array(proc.stdout.readline().split(), float).reshape(len(cameras), 3)
+        def ask(name: str) -> None:
+            procs[name].stdin.write(f"{per_round}\n")
+            procs[name].stdin.flush()
+
+        def answer(name: str) -> None:
+            got = np.array(procs[name].stdout.readline().split(), float).reshape(len(cameras), 3)
             best[name] = np.minimum(best[name], got)
             per_round_means[name].append(got.mean(axis=0))
 
         for r in range(rounds):
-            order = list(procs.items())[:: 1 if r % 2 == 0 else -1]
-            # one CPU each, swapped every round: load hits both alike
+            # one CPU each, swapped every round: load hits both alike (one worker: nothing to pin)
             side_by_side = pin_side_by_side([proc.pid for proc in procs.values()], r)
-            for name, proc in order:
-                proc.stdin.write(f"{per_round}\n")
-                proc.stdin.flush()
-                if not side_by_side:  # one at a time
-                    collect(name, proc)
-            if side_by_side:
-                for name, proc in order:
-                    collect(name, proc)
+            one_round(list(procs)[:: 1 if r % 2 == 0 else -1], ask, answer, side_by_side)
         for proc in procs.values():
             proc.stdin.close()
             proc.wait()

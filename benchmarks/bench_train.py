@@ -19,9 +19,9 @@ Timed per sample after `--composite-warmup` untimed ones.
 temporary folder) in ONE run: one worker process per tree, each writing its shard with its own
 tree's codec (each tree reads what its own build writes) from the same cached render; the workers
 run side by side, one per CPU, swapped round by round, so that load from other processes hits both
-alike. Prints samples/s,
-per-sample median / p10 / p90 and the raw bytes per sample of each tree, and the ratios this tree /
-REV; skips the rest of the benchmark.
+alike. Prints samples/s, per-sample median / p10 / p90 and the raw bytes per sample of each tree,
+and the ratios this tree / REV (the speed-up: the median of the samples' paired ratios); skips the
+rest of the benchmark.
 
 Prints `FIGURE name value unit` lines (collected by `make bench`) and a readable summary. The
 paper (Titan X Pascal GPU): HALNet 10 ms vs 18 ms untrimmed, JORNet 6 ms vs 11 ms.
@@ -48,7 +48,7 @@ else:
     sys.path.insert(0, str(REPO))
 
 from real_render import real_views  # noqa: E402
-from revisions import export, pin_side_by_side, require_tree  # noqa: E402
+from revisions import export, one_round, pin_side_by_side, require_tree  # noqa: E402
 
 from generator.config import from_dict  # noqa: E402
 from training import train_halnet, train_jornet  # noqa: E402
@@ -295,19 +295,17 @@ def against(rev: str, a: argparse.Namespace) -> None:
         try:
             info = {name: _reply(name, p, ready=True) for name, p in procs.items()}
             per: dict = {name: [] for name in procs}
+
+            def ask(name: str) -> None:
+                procs[name].stdin.write(f"{n}\n")
+                procs[name].stdin.flush()
+
+            def answer(name: str) -> None:
+                per[name].extend(_reply(name, procs[name]))
+
             for r in range(rounds):
-                order = list(procs)[:: 1 if r % 2 == 0 else -1]
-                if pin_side_by_side([p.pid for p in procs.values()], r):  # side by side, one CPU each
-                    for name in order:
-                        procs[name].stdin.write(f"{n}\n")
-                        procs[name].stdin.flush()
-                    for name in order:
-                        per[name] += _reply(name, procs[name])
-                    continue
-                for name in order:  # one CPU: taking turns
-                    procs[name].stdin.write(f"{n}\n")
-                    procs[name].stdin.flush()
-                    per[name] += _reply(name, procs[name])
+                side_by_side = pin_side_by_side([p.pid for p in procs.values()], r)  # one CPU each
+                one_round(list(procs)[:: 1 if r % 2 == 0 else -1], ask, answer, side_by_side)
         finally:
             for p in procs.values():
                 p.stdin.close()

@@ -36,3 +36,18 @@ def pin_side_by_side(pids: list[int], round_index: int) -> bool:
     for pid, cpu in zip(pids, cores if round_index % 2 == 0 else cores[::-1]):
         os.sched_setaffinity(pid, {cpu})
     return True
+
+
+def one_round(names: list, ask, answer, side_by_side: bool) -> None:
+    """One round of requests to `--against` workers, in the order of `names`: ask(name) sends a
+    worker its request, answer(name) reads its reply. Side by side, every worker is asked before
+    any answer is read, so that they run at the same time; else one after another."""
+    if side_by_side:
+        for name in names:
+            ask(name)
+        for name in names:
+            answer(name)
+        return
+    for name in names:
+        ask(name)
+        answer(name)
