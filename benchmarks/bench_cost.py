@@ -1,6 +1,6 @@
 """CPU-seconds per sample of a real build at the production preset (standard, 640x480), end to end.
 
-    python benchmarks/bench_cost.py [--frames 4] [--against REV] [--quick]
+    python benchmarks/bench_cost.py [--frames 4] [--against REV] [--quick] [--composites N [N ...]]
 
 Builds a small config shaped like `configs/synthhands.yaml` (standard preset, 640x480, five
 cameras, every 5th frame, one composite per render, raw layers kept): one free-hand scene and one
@@ -28,6 +28,13 @@ one CPU, so whatever slows the host slows both; the CPUs are swapped every round
 CPU hits both alike. Each build's CPU-s are its process tree's (`wait4`). Per round the ratio of
 CPU-s per sample, then the geometric mean over rounds and their range. `--against HEAD` gives the
 method's own spread (the same code on both sides).
+
+`--composites N [N ...]`: `composites_per_render` of the builds (1, as production's config, by
+default); several values build once each, in turn. The samples of one render share its pose,
+camera and light and differ in the compositor's draws (texture, skin, background, sensor noise),
+so the render's cost is shared by N samples. `--concurrent --composites A B` (no `--against`):
+this tree's builds at A and at B composites per render side by side, as above: the cost of the
+extra composites without the host's drift.
 """
 
 from __future__ import annotations
@@ -52,7 +59,7 @@ PRODUCTION_FRAMES = 40
 CAMERAS = ["head_centre", "head_side", "shoulder_same", "shoulder_other", "chest"]
 
 
-def config(frames: int, color_camera: bool) -> dict:
+def config(frames: int, color_camera: bool, composites: int = 1) -> dict:
     return {
         "name": "cost",
         "seed": 11,
@@ -64,7 +71,7 @@ def config(frames: int, color_camera: bool) -> dict:
         "frame_step": 5,
         "cameras": CAMERAS,
         "render": {"resolution": [640, 480], "preset": "standard", "color_camera": color_camera},
-        "composites_per_render": 1,
+        "composites_per_render": composites,
         "scenes_per_shard": 1,
         "raw_layers": True,
     }
@@ -108,31 +115,56 @@ def check_build(proc: subprocess.Popen, out: Path) -> None:
         sys.exit(f"build into {out} failed (exit {proc.returncode}):\n{tail}")
 
 
-def concurrent(trees: dict[str, Path], tmp: Path, frames: int, rounds: int) -> list[float]:
-    """Per round, this tree's CPU-s per sample over the other tree's, their builds run at the same
-    time on one CPU each (swapped every round)."""
+def concurrent(sides: list[tuple[str, Path, int]], tmp: Path, frames: int, rounds: int) -> list[list[float]]:
+    """Per round, the CPU-s per sample of two builds run at the same time on one CPU each (swapped
+    every round), colour camera rendered, one render thread: sides are (label, code tree,
+    composites per render), this tree and REV, or this tree at two `--composites` values."""
     cpus = sorted(os.sched_getaffinity(0))
     if len(cpus) < 2:
         sys.exit("--concurrent needs two CPUs")
-    cfg = tmp / "cost_concurrent.yaml"
-    c = config(frames, True)
-    c["render"]["threads"] = 1
-    cfg.write_text(yaml.safe_dump(c))
-    samples = 2 * frames * len(CAMERAS)
-    (mine, theirs), ratios = trees.items(), []
+    cfgs, samples = [], []
+    for i, (_, _, composites) in enumerate(sides):
+        c = config(frames, True, composites)
+        c["render"]["threads"] = 1
+        cfgs.append(tmp / f"cost_concurrent{i}.yaml")
+        cfgs[-1].write_text(yaml.safe_dump(c))
+        samples.append(2 * frames * len(CAMERAS) * composites)
+    per_round = []
     for r in range(rounds):
         order = (cpus[0], cpus[1]) if r % 2 == 0 else (cpus[1], cpus[0])
-        outs = [tmp / f"concurrent{r}" / name for name in ("this", "against")]
-        procs = [start_build(tree, cfg, out, cpu) for (_, tree), out, cpu in zip((mine, theirs), outs, order)]
-        cpu_s = [finish_build(p, out, check=False) / samples for p, out in zip(procs, outs)]
+        outs = [tmp / f"concurrent{r}" / f"side{i}" for i in range(2)]
+        trees = [tree for _, tree, _ in sides]
+        procs = [start_build(tree, cfg, out, cpu) for tree, cfg, out, cpu in zip(trees, cfgs, outs, order)]
+        cpu_s = [finish_build(p, out, check=False) / n for p, out, n in zip(procs, outs, samples)]
         for proc, out in zip(procs, outs):  # both waited for before either is judged
             check_build(proc, out)
-        ratios.append(cpu_s[0] / cpu_s[1])
-        raw = [raw_mb(out) / samples for out in outs]
-        print(f"round {r}: {mine[0]} on CPU {order[0]} {cpu_s[0]:.2f} CPU-s per sample, {theirs[0]} on "
-              f"CPU {order[1]} {cpu_s[1]:.2f}: {ratios[-1]:.3f}x; raw layers {raw[0]:.3f} against "
+        per_round.append(cpu_s)
+        raw = [raw_mb(out) / n for out, n in zip(outs, samples)]
+        print(f"round {r}: {sides[0][0]} on CPU {order[0]} {cpu_s[0]:.2f} CPU-s per sample, {sides[1][0]} on "
+              f"CPU {order[1]} {cpu_s[1]:.2f}: {cpu_s[0] / cpu_s[1]:.3f}x; raw layers {raw[0]:.3f} against "
               f"{raw[1]:.3f} MB per sample", flush=True)  # fmt: skip
-    return ratios
+    return per_round
+
+
+def geometric_mean(values: list[float]) -> float:
+    return math.exp(sum(math.log(x) for x in values) / len(values))
+
+
+def report_concurrent(sides: list[tuple[str, Path, int]], per_round: list[list[float]]) -> None:
+    """The ratio of the two sides' CPU-s per sample (geometric mean over rounds, range) and each
+    side's CPU-s per sample (geometric mean), as text and `FIGURE` lines."""
+    ratios = [a / b for a, b in per_round]
+    mean = geometric_mean(ratios)
+    (mine, _, _), (theirs, _, _) = sides
+    print(f"{mine} at {mean:.3f}x the CPU-s per sample of {theirs} (geometric mean of {len(ratios)} "
+          f"concurrent rounds; range {min(ratios):.3f}-{max(ratios):.3f}x)")  # fmt: skip
+    print(f"FIGURE cost_concurrent_ratio {mean:.4f} x ({mine} / {theirs})")
+    print(f"FIGURE cost_concurrent_ratio_min {min(ratios):.4f} x")
+    print(f"FIGURE cost_concurrent_ratio_max {max(ratios):.4f} x")
+    for i, (label, _, _) in enumerate(sides):
+        tag = re.sub(r"\W+", "_", label).strip("_")
+        side = geometric_mean([r[i] for r in per_round])
+        print(f"FIGURE cost_concurrent_{tag}_cpu_s_per_sample {side:.3f} CPU-s (one render thread each)")
 
 
 def raw_mb(out: Path) -> float:
@@ -154,22 +186,25 @@ def job_overhead(out: Path) -> tuple[float, int]:
     return fixed, jobs
 
 
-def measure(label: str, tree: Path, tmp: Path, frames: int, color_camera: bool) -> dict[str, float]:
-    cfg = tmp / f"cost_{color_camera}.yaml"
-    cfg.write_text(yaml.safe_dump(config(frames, color_camera)))
+def measure(label: str, tree: Path, tmp: Path, frames: int, color_camera: bool, composites: int = 1) -> dict:
+    """One build's CPU-s per sample (`per_sample`) and the same with 40-frame scenes (`at_40`;
+    None for a tree whose render job does not report its own CPU-s)."""
+    cfg = tmp / f"cost_{color_camera}_{composites}.yaml"
+    cfg.write_text(yaml.safe_dump(config(frames, color_camera, composites)))
     out = tmp / f"out_{label}_{color_camera}_{time.monotonic_ns()}"
     wall, cpu = build(tree, cfg, out)
-    samples = 2 * frames * len(CAMERAS)
+    samples = 2 * frames * len(CAMERAS) * composites
     fixed, jobs = job_overhead(out)
     per_sample = cpu / samples
     colour = "rendered" if color_camera else "warped"
+    per_render = "" if composites == 1 else f", {composites} composites per render"
     text = (
-        f"{label}, colour camera {colour}: {samples} samples, {wall:.0f} s wall, {cpu:.0f} CPU-s: "
-        f"{per_sample:.2f} CPU-s per sample"
+        f"{label}, colour camera {colour}{per_render}: {samples} samples, {wall:.0f} s wall, "
+        f"{cpu:.0f} CPU-s: {per_sample:.2f} CPU-s per sample"
     )
     at_40 = None
     if jobs:  # a tree whose render job reports its own CPU-s (`TIMING job`)
-        at_40 = (cpu - fixed) / samples + fixed / jobs / (PRODUCTION_FRAMES * len(CAMERAS))
+        at_40 = (cpu - fixed) / samples + fixed / jobs / (PRODUCTION_FRAMES * len(CAMERAS) * composites)
         text += (
             f"; the render jobs' fixed part {fixed / jobs:.1f} CPU-s per scene, so {at_40:.2f} CPU-s "
             f"per sample with {PRODUCTION_FRAMES}-frame scenes"
@@ -184,11 +219,17 @@ def main() -> int:
     p.add_argument("--against", metavar="REV", help="also build with git revision REV, in the same run")
     p.add_argument("--quick", action="store_true", help="2 frames per scene, colour camera rendered only")
     p.add_argument("--concurrent", action="store_true",
-                   help="with --against: both builds at once, one CPU each; the ratio only")  # fmt: skip
+                   help="two builds at once, one CPU each (this tree and --against REV, or this tree at two "
+                        "--composites values); their ratio")  # fmt: skip
     p.add_argument("--rounds", type=int, default=2, help="rounds of --concurrent (CPUs swapped each round)")
+    p.add_argument("--composites", type=int, nargs="+", default=[1], metavar="N",
+                   help="composites_per_render of the builds (several: one build each, in turn)")  # fmt: skip
     a = p.parse_args()
-    if a.concurrent and not a.against:
-        p.error("--concurrent needs --against REV")
+    if min(a.composites) < 1:
+        p.error("--composites must be at least 1")
+    if a.concurrent and len(a.composites) != (1 if a.against else 2):
+        p.error("--concurrent compares two builds: --against REV with one --composites value, or two "
+                "--composites values without --against")  # fmt: skip
     if a.rounds < 1:
         p.error("--rounds must be at least 1")
     frames = 2 if a.quick else a.frames
@@ -207,28 +248,28 @@ def main() -> int:
         for i, tree in enumerate(trees.values()):  # each tree's own caches (numba's sit beside its code)
             build(tree, warm, tmp / f"warm{i}")
         if a.concurrent:
-            ratios = concurrent(trees, tmp, frames, a.rounds)
-            mean = math.exp(sum(math.log(x) for x in ratios) / len(ratios))
-            spread = f"range {min(ratios):.3f}-{max(ratios):.3f}x"
-            print(f"this tree at {mean:.3f}x the CPU-s per sample of {a.against} (geometric mean of "
-                  f"{len(ratios)} concurrent rounds; {spread})")  # fmt: skip
-            print(f"FIGURE cost_concurrent_ratio {mean:.4f} x (this tree / {a.against})")
-            print(f"FIGURE cost_concurrent_ratio_min {min(ratios):.4f} x")
-            print(f"FIGURE cost_concurrent_ratio_max {max(ratios):.4f} x")
+            if a.against:
+                sides = [(label, tree, a.composites[0]) for label, tree in trees.items()]
+            else:
+                sides = [(f"{n} composite{'s' * (n != 1)} per render", ROOT, n) for n in a.composites]
+            report_concurrent(sides, concurrent(sides, tmp, frames, a.rounds))
             return 0
         results = {}
-        for color_camera in colours:
-            for label, tree in trees.items():  # interleaved: this tree, REV, per colour setting
-                results[label, color_camera] = measure(label, tree, tmp, frames, color_camera)
-    for (label, color_camera), r in results.items():
+        for n in a.composites:
+            for color_camera in colours:
+                for label, tree in trees.items():  # interleaved: this tree, REV, per colour setting
+                    results[label, color_camera, n] = measure(label, tree, tmp, frames, color_camera, n)
+    for (label, color_camera, n), r in results.items():
         tag = ("" if label == "this tree" else "against_") + ("color_camera" if color_camera else "warped")
-        print(f"FIGURE cost_{tag}_cpu_s_per_sample {r['per_sample']:.3f} CPU-s (target <= {TARGET_CPU_S})")
+        tag += "" if n == 1 else f"_{n}_composites"
+        target = f" (target <= {TARGET_CPU_S})" if n == 1 else " (the target is for 1 composite per render)"
+        print(f"FIGURE cost_{tag}_cpu_s_per_sample {r['per_sample']:.3f} CPU-s{target}")
         if r["at_40"] is not None:
             print(f"FIGURE cost_{tag}_cpu_s_per_sample_40_frames {r['at_40']:.3f} CPU-s")
         if a.against and label == "this tree":
-            ratio = r["per_sample"] / results[a.against, color_camera]["per_sample"]
-            print(f"colour camera {'rendered' if color_camera else 'warped'}: this tree at {ratio:.2f}x the "
-                  f"CPU-s per sample of {a.against}")  # fmt: skip
+            ratio = r["per_sample"] / results[a.against, color_camera, n]["per_sample"]
+            print(f"colour camera {'rendered' if color_camera else 'warped'}, {n} composites per render: "
+                  f"this tree at {ratio:.2f}x the CPU-s per sample of {a.against}")  # fmt: skip
     return 0
 
 
