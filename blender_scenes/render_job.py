@@ -127,6 +127,7 @@ def render_all(spec, frames: int = 0, cameras: list[str] | None = None, persiste
     built.scene.render.use_persistent_data = persistent
     print(f"TIMING build {time.perf_counter() - t0:.4f} {time.process_time() - c0:.4f}", flush=True)
     print(f"DEVICE {built.device}", flush=True)
+    print(f"LIGHT_TREE {'on' if built.scene.cycles.use_light_tree else 'off'}", flush=True)
     names = cameras or [c.name for c in spec.cameras]
     unknown = [n for n in names if n not in built.cameras]
     if unknown:

@@ -84,6 +84,9 @@ def configure_render(scene, spec: SceneSpec) -> str:
     c.glossy_bounces = min(4, preset["max_bounces"])
     c.transparent_max_bounces = 8
     c.use_animated_seed = False  # the render job sets the seed of every render (seeds.render_seed)
+    # the light tree picks among a scene's lights; lit by the world alone (a build's scenes) it only
+    # adds its traversal: 0.94-0.98x the CPU-s without it at the same PSNR (docs/render.md)
+    c.use_light_tree = bool(spec.lighting.lights)
     return configure_device(scene, r.device)
 
 

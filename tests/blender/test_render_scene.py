@@ -1,6 +1,8 @@
 """The demo scene (posed hand gripping a can, five egocentric cameras) and failing jobs."""
 
+import dataclasses
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -68,6 +70,24 @@ def test_visible_joints_sit_on_their_own_rendered_skin(rendered):
         counts.append(int(rec.visible.sum()))
     assert total >= 20 and min(counts) >= 3  # the grip hides many joints behind the can, but not most
     assert on_own == total
+
+
+def test_light_tree_only_where_the_scene_has_lights_of_its_own(tmp_path):
+    """A build's scenes are lit by the HDRI alone, where Cycles' light tree costs CPU and changes
+    nothing measurable (docs/render.md): the render job turns it off there and keeps it on for a
+    scene with lights (the demo scene's area light)."""
+    lit = make_demo(tmp_path / "lit", frames=1, resolution=(32, 24))
+    world_only = dataclasses.replace(
+        make_demo(tmp_path / "world", frames=1, resolution=(32, 24)),
+        lighting=dataclasses.replace(lit.lighting, lights=[]),
+    )
+    assert lit.lighting.lights
+    for spec, want in ((lit, "on"), (world_only, "off")):
+        out = run_render_job(
+            save_spec(spec, Path(spec.output).parent / "spec.json"), ["--cameras", "head_centre"], env=ENV,
+            timeout=300,
+        )  # fmt: skip
+        assert re.findall(r"^LIGHT_TREE (\w+)$", out, re.M) == [want]
 
 
 def test_missing_texture_fails_naming_spec_and_field(tmp_path):
