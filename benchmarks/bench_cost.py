@@ -40,7 +40,6 @@ extra composites without the host's drift.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import re
 import subprocess
@@ -48,9 +47,10 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from statistics import geometric_mean
 
 import yaml
-from revisions import export
+from revisions import export, side_by_side_cpus
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_CPU_S = 4.5
@@ -75,6 +75,11 @@ def config(frames: int, color_camera: bool, composites: int = 1) -> dict:
         "scenes_per_shard": 1,
         "raw_layers": True,
     }
+
+
+def sample_count(frames: int, composites: int = 1) -> int:
+    """Samples of a `config(frames, ..., composites)` build: 2 scenes x frames x cameras x composites."""
+    return 2 * frames * len(CAMERAS) * composites
 
 
 def build(tree: Path, cfg: Path, out: Path) -> tuple[float, float]:
@@ -119,8 +124,7 @@ def concurrent(sides: list[tuple[str, Path, int]], tmp: Path, frames: int, round
     """Per round, the CPU-s per sample of two builds run at the same time on one CPU each (swapped
     every round), colour camera rendered, one render thread: sides are (label, code tree,
     composites per render), this tree and REV, or this tree at two `--composites` values."""
-    cpus = sorted(os.sched_getaffinity(0))
-    if len(cpus) < 2:
+    if side_by_side_cpus(0) is None:
         sys.exit("--concurrent needs two CPUs")
     cfgs, samples = [], []
     for i, (_, _, composites) in enumerate(sides):
@@ -128,12 +132,12 @@ def concurrent(sides: list[tuple[str, Path, int]], tmp: Path, frames: int, round
         c["render"]["threads"] = 1
         cfgs.append(tmp / f"cost_concurrent{i}.yaml")
         cfgs[-1].write_text(yaml.safe_dump(c))
-        samples.append(2 * frames * len(CAMERAS) * composites)
+        samples.append(sample_count(frames, composites))
+    trees = [tree for _, tree, _ in sides]
     per_round = []
     for r in range(rounds):
-        order = (cpus[0], cpus[1]) if r % 2 == 0 else (cpus[1], cpus[0])
+        order = side_by_side_cpus(r)
         outs = [tmp / f"concurrent{r}" / f"side{i}" for i in range(2)]
-        trees = [tree for _, tree, _ in sides]
         procs = [start_build(tree, cfg, out, cpu) for tree, cfg, out, cpu in zip(trees, cfgs, outs, order)]
         cpu_s = [finish_build(p, out, check=False) / n for p, out, n in zip(procs, outs, samples)]
         for proc, out in zip(procs, outs):  # both waited for before either is judged
@@ -144,10 +148,6 @@ def concurrent(sides: list[tuple[str, Path, int]], tmp: Path, frames: int, round
               f"CPU {order[1]} {cpu_s[1]:.2f}: {cpu_s[0] / cpu_s[1]:.3f}x; raw layers {raw[0]:.3f} against "
               f"{raw[1]:.3f} MB per sample", flush=True)  # fmt: skip
     return per_round
-
-
-def geometric_mean(values: list[float]) -> float:
-    return math.exp(sum(math.log(x) for x in values) / len(values))
 
 
 def report_concurrent(sides: list[tuple[str, Path, int]], per_round: list[list[float]]) -> None:
@@ -193,7 +193,7 @@ def measure(label: str, tree: Path, tmp: Path, frames: int, color_camera: bool, 
     cfg.write_text(yaml.safe_dump(config(frames, color_camera, composites)))
     out = tmp / f"out_{label}_{color_camera}_{time.monotonic_ns()}"
     wall, cpu = build(tree, cfg, out)
-    samples = 2 * frames * len(CAMERAS) * composites
+    samples = sample_count(frames, composites)
     fixed, jobs = job_overhead(out)
     per_sample = cpu / samples
     colour = "rendered" if color_camera else "warped"

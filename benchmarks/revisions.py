@@ -25,15 +25,23 @@ def require_tree(tree: str, *modules) -> None:
             raise SystemExit(f"worker for {tree} imported {module.__name__} from {module.__file__}")
 
 
-def pin_side_by_side(pids: list[int], round_index: int) -> bool:
-    """Pin two processes (`pids`) to this process's first two CPUs, one each, the order swapped
-    on odd rounds, so that two trees timed at the same time meet the same host load and each
-    CPU as often (an even number of rounds). False, and nothing pinned, with fewer than two CPUs:
-    the caller then times them one at a time."""
+def side_by_side_cpus(round_index: int) -> tuple[int, int] | None:
+    """The CPUs of two processes timed side by side in round `round_index`: this process's first
+    two, the order swapped on odd rounds, so that both meet the same host load and each CPU as
+    often (an even number of rounds). None with fewer than two CPUs."""
     cores = sorted(os.sched_getaffinity(0))[:2]
-    if len(cores) < 2 or len(pids) != 2:
+    if len(cores) < 2:
+        return None
+    return (cores[0], cores[1]) if round_index % 2 == 0 else (cores[1], cores[0])
+
+
+def pin_side_by_side(pids: list[int], round_index: int) -> bool:
+    """Pin two running processes (`pids`) to `side_by_side_cpus(round_index)`, one each. False,
+    and nothing pinned, with fewer than two CPUs: the caller then times them one at a time."""
+    cpus = side_by_side_cpus(round_index)
+    if cpus is None or len(pids) != 2:
         return False
-    for pid, cpu in zip(pids, cores if round_index % 2 == 0 else cores[::-1]):
+    for pid, cpu in zip(pids, cpus):
         os.sched_setaffinity(pid, {cpu})
     return True
 

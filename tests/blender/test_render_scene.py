@@ -78,8 +78,7 @@ def test_light_tree_only_where_the_scene_has_lights_of_its_own(tmp_path):
     scene with lights (the demo scene's area light)."""
     lit = make_demo(tmp_path / "lit", frames=1, resolution=(32, 24))
     world_only = dataclasses.replace(
-        make_demo(tmp_path / "world", frames=1, resolution=(32, 24)),
-        lighting=dataclasses.replace(lit.lighting, lights=[]),
+        lit, output=str(tmp_path / "world" / "render"), lighting=dataclasses.replace(lit.lighting, lights=[])
     )
     assert lit.lighting.lights
     for spec, want in ((lit, "on"), (world_only, "off")):
