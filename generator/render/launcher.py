@@ -6,8 +6,10 @@ crashes and memory growth. `run_blender_job` starts
     python -m blender_scenes.MODULE ARGS...                      (the bpy wheel, the default)
     BLENDER -b --python-exit-code 1 -P blender_scenes/MODULE.py -- ARGS...   ($SYNTHHANDS_BLENDER)
 
-with the same environment for every caller: the repository on PYTHONPATH, the repository as the
-working folder, the test-only fault injection removed (a kill meant for the build must not hit a
+with the same environment for every caller: the repository on PYTHONPATH, the caller's working
+folder (so that a relative path in the job's arguments or its spec means what it means to the
+caller: `synthhands build configs/demo.yaml --out data` from any folder), the test-only fault
+injection removed (a kill meant for the build must not hit a
 render). Threads are part of each job's input (`RenderSpec.threads`, the background job's
 "threads"), decided by the caller. Output goes to a log file (kept) or is captured; a non-zero
 exit or a timeout raises `BlenderJobError` with the job's last lines.
@@ -73,7 +75,7 @@ def run_blender_job(
     try:
         try:
             proc = subprocess.run(
-                cmd, cwd=REPO, env=env, stdout=out, stderr=subprocess.STDOUT, text=True, timeout=timeout
+                cmd, env=env, stdout=out, stderr=subprocess.STDOUT, text=True, timeout=timeout
             )
         except subprocess.TimeoutExpired:
             raise BlenderJobError(

@@ -89,6 +89,16 @@ def test_light_tree_only_where_the_scene_has_lights_of_its_own(tmp_path):
         assert re.findall(r"^LIGHT_TREE (\w+)$", out, re.M) == [want]
 
 
+def test_relative_paths_mean_what_they_mean_to_the_caller(tmp_path, monkeypatch):
+    """A spec and its output given relative to the caller's working folder (as `synthhands build
+    CONFIG --out data` from any folder writes them) are found and written there."""
+    spec = dataclasses.replace(make_demo(tmp_path, frames=1, resolution=(32, 24)), output="relative/render")
+    monkeypatch.chdir(tmp_path)
+    save_spec(spec, Path("relative/spec.json"))
+    run_render_job("relative/spec.json", ["--cameras", "head_centre"], env=ENV, timeout=300)
+    assert (tmp_path / "relative" / "render" / "head_centre" / "000000.exr").is_file()
+
+
 def test_missing_texture_fails_naming_spec_and_field(tmp_path):
     spec = make_demo(tmp_path, frames=1, resolution=(32, 24))
     spec.object.texture_path = str(tmp_path / "no_such_texture.png")
