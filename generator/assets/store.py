@@ -48,7 +48,9 @@ class AssetStore:
     ):
         self.npm_tarballs = dict(npm_tarballs or {})
         self._force = False
-        self.cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+        # absolute: the paths handed out (`path`) go into scene specs that render jobs, Ray nodes
+        # and Slurm jobs read from their own working folders
+        self.cache_dir = (Path(cache_dir) if cache_dir is not None else default_cache_dir()).absolute()
         self.manifest = manifest if manifest is not None else load_manifest()
         from generator.assets import expand
 

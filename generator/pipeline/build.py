@@ -231,7 +231,8 @@ def main(argv: list[str] | None = None) -> int:
         part, parts = _parse_shard(args.shard)
         if args.workers < 1:
             raise ConfigError(f"--workers: must be >= 1, got {args.workers}")
-        out = Path(args.out)
+        # absolute: a build's tasks may run in another working folder (a Ray node, a Slurm job)
+        out = Path(args.out).absolute()
         resolved = to_dict(config)
         captures = read_captures(config)
         clips, clip_paths = retarget_captures(config, captures, out)

@@ -106,6 +106,28 @@ def test_set_overrides_reach_the_build_record(tmp_path, capsys):
     assert "render.preset" in capsys.readouterr().err
 
 
+def test_a_build_hands_its_tasks_paths_that_hold_in_any_working_folder(tmp_path, monkeypatch):
+    """Ray nodes and Slurm jobs start in folders of their own: the build folder and the assets a
+    task is given must not be relative to the folder `synthhands build` ran in."""
+    from generator.assets import AssetStore
+
+    (tmp_path / "here").mkdir()
+    monkeypatch.chdir(tmp_path / "here")
+    given = {}
+    monkeypatch.setattr(build, "prepare_assets", lambda *a, **k: ({}, {}))
+
+    def run_build(config, resolved, out, *rest):
+        given["out"] = out
+        return 0
+
+    monkeypatch.setattr(build, "run_build", run_build)
+    assert build.main([str(CONFIGS / "demo.yaml"), "--out", "data"]) == 0
+    skin = AssetStore(cache_dir="cache").location("skin/female-1")
+    monkeypatch.chdir(tmp_path)  # where a task may start
+    assert (given["out"] / "build.json").is_file()
+    assert skin.is_relative_to(tmp_path / "here" / "cache")
+
+
 def test_refuses_a_folder_made_from_another_config(tmp_path, capsys):
     out = tmp_path / "data"
     cfg = load_config(CONFIGS / "demo.yaml", BuildConfig)
