@@ -19,7 +19,8 @@ failure prints `render_job: SPEC: reason` on stderr, removes the partial files a
 Timing lines (`TIMING build wall_s cpu_s`, `TIMING frame t camera wall_s cpu_s`, at the end
 `TIMING job wall_s cpu_s` of the whole process; CPU time of all threads, which a loaded machine
 disturbs less than wall time) and the peak RSS after each render
-(`RSS renders KiB`) go to stdout for the benchmark.
+(`RSS renders KiB`) go to stdout for the benchmark; so do `TBB_THREADS n CPUS m` (`load_bpy`),
+`DEVICE` and `LIGHT_TREE on|off`.
 """
 
 from __future__ import annotations
@@ -59,6 +60,51 @@ def check_inputs(spec) -> None:
             raise FileNotFoundError(f"{key}: file not found: {path}")
         if os.path.getsize(path) == 0:
             raise ValueError(f"{key}: file is empty: {path}")
+
+
+def load_bpy(threads: int) -> int | None:
+    """Import bpy with its task scheduler sized to `threads` (0: every CPU); returns the size it
+    got (None where it cannot be read).
+
+    Cycles, Blender's compositor and OpenImageDenoise share one TBB scheduler, which sizes its
+    pool of workers once, from the CPUs the loading thread may run on, when bpy loads;
+    `render.threads` caps only Cycles' own arena. With fewer render threads than CPUs, the pool's
+    other workers spin in sched_yield through every render: a 1-thread render on this project's
+    2-CPU machine took 19.6 CPU-s for 9.9 s of wall time, and two such jobs side by side ran
+    3-7 % slower than two held to one CPU each (docs/render.md, "Threads"). So bpy loads while
+    this thread is held to `threads` CPUs, then every thread of the process gets all of them back:
+    the scheduler keeps the size it saw, and the OS still runs any thread on any CPU. Under a
+    Blender binary (bpy loaded before the job starts) or without Linux's affinity calls nothing
+    changes."""
+    cpus = os.sched_getaffinity(0) if hasattr(os, "sched_setaffinity") and "bpy" not in sys.modules else set()
+    if not 0 < threads < len(cpus):
+        import bpy  # noqa: F401
+
+        return tbb_concurrency()
+    os.sched_setaffinity(0, sorted(cpus)[:threads])
+    try:
+        import bpy  # noqa: F401
+    finally:
+        for tid in os.listdir("/proc/self/task"):  # threads started while bpy loaded inherited the hold
+            try:
+                os.sched_setaffinity(int(tid), cpus)
+            except ProcessLookupError:  # it has ended since
+                pass
+    return tbb_concurrency()
+
+
+def tbb_concurrency() -> int | None:
+    """How many threads the loaded TBB scheduler runs tasks on (its default arena's concurrency,
+    `tbb::this_task_arena::max_concurrency`), or None when no libtbb.so.12 is loaded."""
+    import ctypes
+
+    try:
+        lib = ctypes.CDLL("libtbb.so.12", mode=os.RTLD_NOLOAD | os.RTLD_LAZY)
+        probe = lib._ZN3tbb6detail2r115max_concurrencyEPKNS0_2d115task_arena_baseE
+    except (OSError, AttributeError):
+        return None
+    probe.restype, probe.argtypes = ctypes.c_int, [ctypes.c_void_p]
+    return int(probe(None))
 
 
 def peak_rss_kb() -> int:
@@ -187,6 +233,9 @@ def main(argv: list[str] | None = None) -> int:
         spec = load_spec(args.spec)
         check_inputs(spec)
         cams = [c for c in args.cameras.split(",") if c] or None
+        tbb = load_bpy(spec.render.threads) or "?"
+        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "?"
+        print(f"TBB_THREADS {tbb} CPUS {cpus}", flush=True)  # the scheduler's size; where this thread may run
         n = render_all(spec, args.frames, cams, persistent=not args.no_persistent)
         usage = resource.getrusage(resource.RUSAGE_SELF)  # the whole job: Blender's start included
         cpu = usage.ru_utime + usage.ru_stime

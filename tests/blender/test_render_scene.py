@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import os
 import re
 from pathlib import Path
 
@@ -87,6 +88,23 @@ def test_light_tree_only_where_the_scene_has_lights_of_its_own(tmp_path):
             timeout=300,
         )  # fmt: skip
         assert re.findall(r"^LIGHT_TREE (\w+)$", out, re.M) == [want]
+
+
+def test_render_threads_size_blenders_task_scheduler(tmp_path):
+    """TBB, which Cycles and the denoiser share, sizes itself to the CPUs it sees when bpy loads;
+    with fewer render threads than that its other workers spin through every render
+    (docs/render.md, "Threads"). The job sizes it to `render.threads` and leaves the process free
+    to run on every CPU."""
+    cpus = len(os.sched_getaffinity(0))
+    if cpus < 2:
+        pytest.skip("one CPU: no render can have fewer threads than CPUs")
+    for threads, want in ((1, 1), (0, cpus)):
+        spec = make_demo(tmp_path / str(threads), frames=1, resolution=(32, 24), threads=threads)
+        out = run_render_job(
+            save_spec(spec, tmp_path / str(threads) / "spec.json"), ["--cameras", "head_centre"], env=ENV,
+            timeout=300,
+        )  # fmt: skip
+        assert re.findall(r"^TBB_THREADS (\S+) CPUS (\S+)$", out, re.M) == [(str(want), str(cpus))]
 
 
 def test_relative_paths_mean_what_they_mean_to_the_caller(tmp_path, monkeypatch):
