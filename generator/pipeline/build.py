@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import os
 import sys
 import time
 from importlib import metadata
@@ -273,7 +272,7 @@ def run_build(
         remove_partials,
         write_manifest,
     )
-    from generator.pipeline.executors import TaskFailed, run_tasks
+    from generator.pipeline.executors import TaskFailed, run_tasks, threads_per_worker
 
     ctx = runner.BuildContext(
         config=resolved,
@@ -282,7 +281,7 @@ def run_build(
         asset_paths=paths,
         motion_clips=[list(p) for p in clip_paths],
         # local workers share this machine's cores; cluster tasks use their node's (0 = Blender's default)
-        render_threads=max(1, (os.cpu_count() or 1) // args.workers) if args.executor == "local" else 0,
+        render_threads=threads_per_worker(args.workers) if args.executor == "local" else 0,
     )
     mine = [i for i in range(config.num_shards) if i % parts == part]
     for sub in (SHARDS_DIR, RAW_DIR):  # only this run's shards: other --shard jobs may be writing theirs

@@ -27,6 +27,21 @@ from dataclasses import dataclass
 from pathlib import Path
 
 EXECUTORS = ("local", "ray", "slurm")
+THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS",
+              "OPENCV_FOR_THREADS_NUM")  # fmt: skip
+"""The thread pools a local worker's libraries size from the environment when they load (OpenMP,
+the BLASes, numba, OpenCV): each is held to the worker's share of the CPUs
+(`threads_per_worker`)."""
+
+
+def usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity: `taskset` and cgroup pinning count)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def threads_per_worker(workers: int) -> int:
+    """Each of `workers` local workers' share of the CPUs, at least one."""
+    return max(1, usable_cpus() // workers)
 
 
 @dataclass
@@ -91,6 +106,19 @@ def _format(err: BaseException) -> str:
 
 
 def _run_local(fn, tasks, workers, retries, on_done):
+    # each worker's thread pools get its share of the CPUs, unless the user set them: N workers
+    # with pools of every CPU each would oversubscribe the machine N times
+    share = str(threads_per_worker(workers))
+    unset = [k for k in THREAD_ENV if k not in os.environ]
+    os.environ.update(dict.fromkeys(unset, share))  # spawned workers inherit it
+    try:
+        return _pool(fn, tasks, workers, retries, on_done)
+    finally:
+        for k in unset:
+            os.environ.pop(k, None)
+
+
+def _pool(fn, tasks, workers, retries, on_done):
     results: dict[int, object] = {}
     failures: list[Failure] = []
     attempts = dict.fromkeys(tasks, 0)

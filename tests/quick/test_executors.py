@@ -1,12 +1,13 @@
 """Executors: each shard an independent task with retries; failures reported with their log."""
 
 import functools
+import os
 import sys
 from pathlib import Path
 
 import pytest
 
-from generator.pipeline.executors import TaskFailed, run_tasks
+from generator.pipeline.executors import THREAD_ENV, TaskFailed, run_tasks
 
 
 def flaky_square(task: int, folder: str, fail_times: int) -> int:
@@ -47,6 +48,26 @@ def test_tasks_retry_and_finish(tmp_path, executor):
     assert results == {0: 0, 1: 1, 2: 4, 3: 9}
     assert sorted(seen) == [0, 1, 2, 3]
     assert all((tmp_path / f"attempts-{t}").read_text() == "2" for t in range(4))
+
+
+def thread_settings(task: int) -> dict:
+    return {k: os.environ.get(k) for k in THREAD_ENV}
+
+
+def test_local_workers_hold_their_thread_pools_to_their_share(monkeypatch):
+    """N workers whose libraries each start a pool of every CPU would oversubscribe the machine
+    N times: each worker's pools get its share, unless the user set their size."""
+    from generator.pipeline import executors
+
+    monkeypatch.setattr(executors, "usable_cpus", lambda: 8)  # the parent decides the shares
+    for name in executors.THREAD_ENV:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    got = run_tasks(thread_settings, [0, 1], workers=4)
+    want = dict.fromkeys(executors.THREAD_ENV, "2") | {"OMP_NUM_THREADS": "3"}
+    assert got == {0: want, 1: want}
+    assert "NUMBA_NUM_THREADS" not in os.environ  # this process is left as it was
+    assert executors.threads_per_worker(16) == 1
 
 
 def test_failure_is_reported_with_its_log(tmp_path):
