@@ -274,14 +274,15 @@ def run_build(
     )
     from generator.pipeline.executors import TaskFailed, run_tasks, threads_per_worker
 
+    cluster_threads = config.render.threads or 1  # a Ray or Slurm task's CPUs (`cpus_per_task`)
     ctx = runner.BuildContext(
         config=resolved,
         out_dir=str(out),
         catalogue=catalogue,
         asset_paths=paths,
         motion_clips=[list(p) for p in clip_paths],
-        # local workers share this machine's cores; cluster tasks use their node's (0 = Blender's default)
-        render_threads=threads_per_worker(args.workers) if args.executor == "local" else 0,
+        # local workers share this machine's cores; a cluster task renders with what it reserves
+        render_threads=threads_per_worker(args.workers) if args.executor == "local" else cluster_threads,
     )
     mine = [i for i in range(config.num_shards) if i % parts == part]
     for sub in (SHARDS_DIR, RAW_DIR):  # only this run's shards: other --shard jobs may be writing theirs
@@ -315,6 +316,7 @@ def run_build(
             on_done=on_done,
             slurm_folder=out / "submitit",
             slurm_parameters={"slurm_partition": args.slurm_partition} if args.slurm_partition else None,
+            cpus_per_task=cluster_threads,
         )
     except TaskFailed as err:
         failed = err

@@ -77,22 +77,31 @@ def run_tasks(
     slurm_folder: str | Path | None = None,
     slurm_cluster: str | None = None,
     slurm_parameters: dict | None = None,
+    cpus_per_task: int = 1,
 ) -> dict[int, object]:
     """Run `fn` on every task index, `workers` at a time; returns {task: result}.
 
     on_done(task, result) is called in this process as each task finishes (progress, manifest).
+    cpus_per_task: what a Ray or Slurm task reserves (Ray's `num_cpus`, Slurm's `--cpus-per-task`),
+    so that a node runs only as many tasks as it has CPUs for; the local pool shares this
+    machine's CPUs out over its workers instead (`threads_per_worker`).
     """
     tasks = list(tasks)
     if executor not in EXECUTORS:
         raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    if cpus_per_task < 1:
+        raise ValueError(f"cpus_per_task must be >= 1, got {cpus_per_task}")
     if not tasks:
         return {}
     runner = {"local": _run_local, "ray": _run_ray, "slurm": _run_slurm}[executor]
     kwargs = {}
     if executor == "slurm":
-        kwargs = dict(folder=slurm_folder, cluster=slurm_cluster, parameters=slurm_parameters or {})
+        kwargs = dict(folder=slurm_folder, cluster=slurm_cluster, parameters=slurm_parameters or {},
+                      cpus_per_task=cpus_per_task)  # fmt: skip
+    if executor == "ray":
+        kwargs = dict(cpus_per_task=cpus_per_task)
     results, failures = runner(fn, tasks, workers, retries, on_done or (lambda t, r: None), **kwargs)
     if failures:
         for f in failures:
@@ -143,7 +152,7 @@ def _pool(fn, tasks, workers, retries, on_done):
     return results, failures
 
 
-def _run_ray(fn, tasks, workers, retries, on_done):
+def _run_ray(fn, tasks, workers, retries, on_done, cpus_per_task=1):
     try:
         import ray
     except ImportError as err:
@@ -155,11 +164,12 @@ def _run_ray(fn, tasks, workers, retries, on_done):
             ray.init(address=address, log_to_driver=False)
         else:
             ray.init(
-                num_cpus=workers, include_dashboard=False, log_to_driver=False, _node_ip_address="127.0.0.1"
-            )
+                num_cpus=workers * cpus_per_task, include_dashboard=False, log_to_driver=False,
+                _node_ip_address="127.0.0.1",
+            )  # fmt: skip
         started = True
     try:
-        remote = ray.remote(max_retries=retries, retry_exceptions=True)(_call)
+        remote = ray.remote(num_cpus=cpus_per_task, max_retries=retries, retry_exceptions=True)(_call)
         refs = {remote.remote(fn, t): t for t in tasks}
         results: dict[int, object] = {}
         failures: list[Failure] = []
@@ -184,14 +194,16 @@ def _call(fn, task):
     return fn(task)
 
 
-def _run_slurm(fn, tasks, workers, retries, on_done, folder=None, cluster=None, parameters=None):
+def _run_slurm(
+    fn, tasks, workers, retries, on_done, folder=None, cluster=None, parameters=None, cpus_per_task=1
+):
     try:
         import submitit
     except ImportError as err:
         raise RuntimeError("executor 'slurm' needs submitit: pip install 'synthhands[cluster]'") from err
     folder = Path(folder or "submitit")
     executor = submitit.AutoExecutor(folder=str(folder), cluster=cluster)
-    params = {"slurm_array_parallelism": workers, "timeout_min": 24 * 60}
+    params = {"slurm_array_parallelism": workers, "timeout_min": 24 * 60, "cpus_per_task": cpus_per_task}
     params.update(parameters)
     if executor.cluster != "slurm":
         params = {k: v for k, v in params.items() if not k.startswith("slurm_")}

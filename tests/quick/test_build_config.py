@@ -128,6 +128,19 @@ def test_a_build_hands_its_tasks_paths_that_hold_in_any_working_folder(tmp_path,
     assert skin.is_relative_to(tmp_path / "here" / "cache")
 
 
+def test_cluster_tasks_reserve_the_cpus_they_render_with(tmp_path, monkeypatch):
+    """A Ray or Slurm task renders with `render.threads` (1 unless set) and reserves as many CPUs,
+    so that a node runs no more Blender threads than it has CPUs."""
+    from generator.pipeline import executors
+
+    given = []
+    monkeypatch.setattr(executors, "run_tasks", lambda fn, tasks, **kw: given.append((fn.args[0], kw)) or {})
+    monkeypatch.setattr(build, "prepare_assets", lambda *a, **k: ({}, {}))
+    for out, extra in (("default", []), ("four", ["--set", "render.threads=4"])):
+        build.main([str(CONFIGS / "demo.yaml"), "--out", str(tmp_path / out), "--executor", "ray", *extra])
+    assert [(ctx.render_threads, kw["cpus_per_task"]) for ctx, kw in given] == [(1, 1), (4, 4)]
+
+
 def test_refuses_a_folder_made_from_another_config(tmp_path, capsys):
     out = tmp_path / "data"
     cfg = load_config(CONFIGS / "demo.yaml", BuildConfig)

@@ -70,6 +70,21 @@ def test_local_workers_hold_their_thread_pools_to_their_share(monkeypatch):
     assert executors.threads_per_worker(16) == 1
 
 
+def assigned_cpus(task: int) -> float:
+    import ray
+
+    return ray.get_runtime_context().get_assigned_resources().get("CPU", 0.0)
+
+
+def test_ray_tasks_reserve_the_cpus_they_render_with():
+    """A Ray node runs as many tasks as it has CPUs for: each reserves its render threads'."""
+    ray = pytest.importorskip("ray")
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    assert run_tasks(assigned_cpus, [0, 1], executor="ray", workers=2, cpus_per_task=2) == {0: 2.0, 1: 2.0}
+    with pytest.raises(ValueError, match="cpus_per_task"):
+        run_tasks(assigned_cpus, [0], executor="ray", cpus_per_task=0)
+
+
 def test_failure_is_reported_with_its_log(tmp_path):
     with pytest.raises(TaskFailed) as info:
         run_tasks(always_fails, [3], workers=1, retries=1, log_for=lambda t: f"/logs/shard-{t}.log")
