@@ -5,11 +5,13 @@ a `functools.partial` of one) that does all its own I/O: it writes its shard ato
 log to a file, so a task that dies leaves nothing half-written and can simply run again.
 
 - `local`: a process pool on this machine (the default); each worker runs one task at a time,
-  and a task runs one Blender process at a time.
-- `ray`: Ray tasks (`pip install synthhands[cluster]`); connects to `RAY_ADDRESS` if set, else
-  starts a local Ray instance on loopback.
-- `slurm`: job arrays through submitit (`pip install synthhands[cluster]`); `cluster="local"`
-  runs the same submission path on this machine (submitit's LocalExecutor), which the tests use.
+  and a task runs one Blender process at a time; the workers' thread pools share the CPUs out
+  (`THREAD_ENV`, `threads_per_worker`).
+- `ray`: Ray tasks (`pip install synthhands[cluster]`), each reserving `cpus_per_task` CPUs;
+  connects to `RAY_ADDRESS` if set, else starts a local Ray instance on loopback.
+- `slurm`: job arrays through submitit (`pip install synthhands[cluster]`), `cpus_per_task` CPUs
+  a task; `cluster="local"` runs the same submission path on this machine (submitit's
+  LocalExecutor), which the tests use.
 
 Every executor retries a failed task up to `retries` more times and finally raises `TaskFailed`
 naming every task that failed, its last error and its log file.
