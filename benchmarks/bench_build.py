@@ -46,6 +46,9 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from generator.pipeline.executors import THREAD_ENV  # noqa: E402
 
 
 def config(scenes: int, frames: int, resolution: list[int]) -> dict:
@@ -65,17 +68,9 @@ def config(scenes: int, frames: int, resolution: list[int]) -> dict:
     }
 
 
-PINNED = {
-    var: "1"
-    for var in (
-        "OMP_NUM_THREADS",
-        "OPENBLAS_NUM_THREADS",
-        "MKL_NUM_THREADS",
-        "NUMBA_NUM_THREADS",
-        "OPENCV_FOR_THREADS_NUM",
-    )
-}
-"""One thread per worker process for every library that would start its own pool."""
+PINNED = dict.fromkeys(THREAD_ENV, "1")
+"""One thread per worker process for every library that would start its own pool (the 1-worker
+build too, which a build would give every CPU: each worker is held to one core)."""
 
 TARGET_EFFICIENCY = 90.0
 

@@ -76,16 +76,14 @@ def load_bpy(threads: int) -> int | None:
     the scheduler keeps the size it saw, and the OS still runs any thread on any CPU. Under a
     Blender binary (bpy loaded before the job starts) or without Linux's affinity calls nothing
     changes."""
-    cpus = os.sched_getaffinity(0) if hasattr(os, "sched_setaffinity") and "bpy" not in sys.modules else set()
-    if not 0 < threads < len(cpus):
-        import bpy  # noqa: F401
-
-        return tbb_concurrency()
-    os.sched_setaffinity(0, sorted(cpus)[:threads])
+    cpus = os.sched_getaffinity(0) if hasattr(os, "sched_setaffinity") else set()
+    hold = "bpy" not in sys.modules and 0 < threads < len(cpus)
+    if hold:
+        os.sched_setaffinity(0, sorted(cpus)[:threads])
     try:
         import bpy  # noqa: F401
     finally:
-        for tid in os.listdir("/proc/self/task"):  # threads started while bpy loaded inherited the hold
+        for tid in os.listdir("/proc/self/task") if hold else ():  # threads started meanwhile: held too
             try:
                 os.sched_setaffinity(int(tid), cpus)
             except ProcessLookupError:  # it has ended since

@@ -98,12 +98,9 @@ def run_tasks(
     if not tasks:
         return {}
     runner = {"local": _run_local, "ray": _run_ray, "slurm": _run_slurm}[executor]
-    kwargs = {}
+    kwargs = {} if executor == "local" else {"cpus_per_task": cpus_per_task}
     if executor == "slurm":
-        kwargs = dict(folder=slurm_folder, cluster=slurm_cluster, parameters=slurm_parameters or {},
-                      cpus_per_task=cpus_per_task)  # fmt: skip
-    if executor == "ray":
-        kwargs = dict(cpus_per_task=cpus_per_task)
+        kwargs.update(folder=slurm_folder, cluster=slurm_cluster, parameters=slurm_parameters or {})
     results, failures = runner(fn, tasks, workers, retries, on_done or (lambda t, r: None), **kwargs)
     if failures:
         for f in failures:
