@@ -212,7 +212,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True, help="data set folder (created; resumed if it exists)")
     parser.add_argument("--shard", help="I/N: build only the shards with index = I mod N")
     parser.add_argument("--executor", choices=("local", "ray", "slurm"), default="local")
-    parser.add_argument("--workers", type=int, default=1, help="shard tasks at a time (default 1)")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="shard tasks at a time (default 1); local: each renders with its share of the CPUs; "
+        "ray, slurm: each reserves render.threads CPUs (1 unless set)",
+    )
     parser.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config value"
     )
