@@ -61,7 +61,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--worker":
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
-from real_render import real_render, real_views  # noqa: E402
+from real_render import bank_folders, real_render, real_views  # noqa: E402
 from revisions import export, one_round, pin_side_by_side, require_tree  # noqa: E402
 
 try:  # this tree's layout
@@ -79,17 +79,12 @@ except ImportError:  # a revision of `--against` from before generator/dataset (
 from generator.compositing.synthetic import hand_object_layers, write_bank  # noqa: E402
 
 TARGETS = {(320, 240): 200.0, (640, 480): 50.0}
-ASSETS = Path.home() / ".cache" / "synthhands" / "assets"
 
 
-def catalogue_bank(assets: Path = ASSETS) -> AugmentationBank:
+def catalogue_bank() -> AugmentationBank:
     """The bank a production build makes (`generator.pipeline.runner.make_bank`): every texture,
-    skin and background of the asset store (`synthhands assets build` when it is missing)."""
-    if not (assets / "texture").is_dir():
-        subprocess.run([str(Path(sys.executable).with_name("synthhands")), "assets", "build"], check=True)
-    return AugmentationBank.from_folders(
-        textures=assets / "texture", skins=assets / "skin", backgrounds=assets / "background"
-    )
+    skin and background of the asset store, built first where missing (`real_render.bank_folders`)."""
+    return AugmentationBank.from_folders(**bank_folders())
 
 
 class ProductionRender:
@@ -440,12 +435,12 @@ def production(n: int, rounds: int) -> None:
     costs (validation, per-render caches, labels) charged to it; both compositor paths."""
     from generator.compositing._kernel import ENV
 
-    try:  # the real render needs Blender (the bpy wheel) the first time
+    try:  # rendered once per machine (the assets it needs are built first)
         for size in TARGETS:
             real_views(*size)
-    except Exception as err:  # noqa: BLE001 - any failure of the render job: say so, go on
-        print(f"production figures skipped: no real render could be made ({err})")
-        return
+    except Exception as err:  # noqa: BLE001 - any failure of the render job
+        # the production figure is the one the targets are for: without it the run has failed
+        sys.exit(f"bench_composite: no real render could be made for the production figures: {err}")
     bank = catalogue_bank()
     jit = compile_seconds()
     print(f"numba compile of the kernels (once per machine; cached on disk): {jit:.1f} s")

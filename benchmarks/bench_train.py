@@ -47,7 +47,7 @@ if __name__ == "__main__" and len(sys.argv) > 2 and sys.argv[1] == "--loader-wor
 else:
     sys.path.insert(0, str(REPO))
 
-from real_render import real_views  # noqa: E402
+from real_render import bank_folders, real_views  # noqa: E402
 from revisions import export, one_round, pin_side_by_side, require_tree  # noqa: E402
 
 from generator.config import from_dict  # noqa: E402
@@ -130,29 +130,6 @@ def sample_times(ds: FrameDataset, n: int, warmup: int) -> list[float]:
     return out
 
 
-def asset_bank_folders() -> dict:
-    """data.textures / skins / backgrounds: the folders of the asset cache (`AssetStore`, the
-    catalogue a build composites from), building whatever is missing as a build does."""
-    from generator.assets import AssetStore
-
-    store = AssetStore()
-    kinds = {"textures": "texture", "skins": "skin", "backgrounds": "background"}
-    ids = {key: store.ids(kind) for key, kind in kinds.items()}
-    missing = store.missing([i for v in ids.values() for i in v])
-    if missing:
-        print(f"building {len(missing)} missing assets into {store.cache_dir} ...", flush=True)
-        store.build(missing)
-    out = {}
-    for key, v in ids.items():
-        if not v:
-            raise SystemExit(f"the asset catalogue has no {kinds[key]} assets")
-        folders = {store.location(i).parent for i in v}
-        if len(folders) != 1:
-            raise SystemExit(f"{kinds[key]} assets are in {len(folders)} folders, expected one")
-        out[key] = str(folders.pop())
-    return out
-
-
 def write_raw_dataset(root: Path, samples: int) -> tuple[Path, str, int]:
     """A raw-layer shard data set of `samples` samples at 640x480, each stored as a build stores
     it (`encode_raw_sample`: the on-disk dtypes and layout of this process's `generator`). The
@@ -209,7 +186,7 @@ def composite_dataset(raw: Path, bank_dirs: dict):
 
 def loader_worker(tree: str, bank_dirs: dict, warmup: int, raw_samples: int, threads: int) -> None:
     """`--against`'s worker for the code tree `tree`: writes its raw shard with the tree's own codec,
-    builds the compositing loader with the bank in `bank_dirs` (`asset_bank_folders`, given by the
+    builds the compositing loader with the bank in `bank_dirs` (`real_render.bank_folders`, given by the
     main process: the same asset files for both trees, whose manifest is not in an exported tree),
     warms it up (`warmup` samples), prints `ready BYTES SOURCE` (BYTES: a sample's layer entries
     on disk, the mean), then serves lines `N` on stdin: times the next N samples and prints their
@@ -273,7 +250,7 @@ def against(rev: str, a: argparse.Namespace) -> None:
         real_views(640, 480)
     except Exception as err:  # noqa: BLE001 - the workers fall back to stick-hand layers
         print(f"no real render ({err}); the workers use stick-hand layers", flush=True)
-    bank = json.dumps(asset_bank_folders())  # builds what is missing once, before the workers start
+    bank = json.dumps(bank_folders())  # builds what is missing once, before the workers start
     with tempfile.TemporaryDirectory() as tmp:
         rev_tree = export(rev, Path(tmp) / "rev", ("generator", "handmodel", "training"))
         trees = {"this": str(REPO), "rev": str(rev_tree)}
@@ -395,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
         # render once, composite many: raw layers through generator.compositing.compositor in the
         # loader, with the production bank (the asset catalogue's textures, skins and backgrounds)
         raw, layers_from, raw_bytes = write_raw_dataset(Path(tmp) / "raw", a.raw_samples)
-        bank_dirs = asset_bank_folders()
+        bank_dirs = bank_folders()
         cds = composite_dataset(raw, bank_dirs)
         from generator.compositing.bank import AugmentationBank
 

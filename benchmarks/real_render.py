@@ -9,6 +9,41 @@ from pathlib import Path
 
 CACHE = Path.home() / ".cache" / "synthhands" / "bench_composite"
 """Where the renders are kept (one folder per size and render job)."""
+RENDER_ASSETS = ("hand", "skin", "hdri")
+"""The asset kinds the demo scene's render takes from the asset store."""
+BANK_ASSETS = {"textures": "texture", "skins": "skin", "backgrounds": "background"}
+"""data.textures / skins / backgrounds (a training config's keys) and their asset kinds: the
+catalogue a build composites with."""
+
+
+def built_store(kinds):
+    """The asset store (`AssetStore`: the user's cache, `$SYNTHHANDS_CACHE` included) with every
+    asset of `kinds` built, building what is missing now as `synthhands assets build` does: a fresh
+    machine's cache is empty, and a benchmark sets itself up rather than skip its figure."""
+    from generator.assets import AssetStore
+
+    store = AssetStore()
+    missing = store.missing([i for kind in kinds for i in store.ids(kind)])
+    if missing:
+        print(f"building {len(missing)} missing assets into {store.cache_dir} (once) ...", flush=True)
+        store.build(missing)
+    return store
+
+
+def bank_folders() -> dict:
+    """{data.textures / skins / backgrounds: folder} of the whole asset catalogue in the asset
+    store (`built_store`), as a build's bank and a training run's `data` section take it."""
+    store = built_store(BANK_ASSETS.values())
+    out = {}
+    for key, kind in BANK_ASSETS.items():
+        ids = store.ids(kind)
+        if not ids:
+            raise SystemExit(f"the asset catalogue has no {kind} assets")
+        folders = {store.location(i).parent for i in ids}
+        if len(folders) != 1:
+            raise SystemExit(f"{kind} assets are in {len(folders)} folders, expected one")
+        out[key] = str(folders.pop())
+    return out
 
 
 def render_job_fingerprint() -> str:
@@ -49,6 +84,7 @@ def real_views(w: int, h: int, cache: Path = CACHE) -> list[tuple[Path, Path]]:
     from generator.render.launcher import run_render_job
     from generator.scene.spec import save_spec
 
+    built_store(RENDER_ASSETS)
     for old in cache.glob(f"{stem}*"):  # renders of another render job: what it no longer makes
         shutil.rmtree(old, ignore_errors=True)
     folder.mkdir(parents=True, exist_ok=True)
