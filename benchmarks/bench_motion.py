@@ -22,6 +22,7 @@ import argparse  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
+from real_render import built_store  # noqa: E402
 
 import handmodel  # noqa: E402
 from generator.motion import iwer, sample_motion, sequence_contact  # noqa: E402
@@ -100,12 +101,8 @@ def main(argv=None) -> int:
     t_rt = (time.perf_counter() - t0) / 60
     print(f"FIGURE retarget_roundtrip_error_max {err.max():.3f} mm")
     print(f"FIGURE retarget_time {t_rt * 1000:.1f} ms/frame")
-    try:
-        paths = iwer.iwer_paths()
-    except iwer.IwerParseError as e:
-        print(f"iwer poses not available: {e}")
-        return 0
-    for name, path in paths.items():
+    # the three iwer poses come from the npm registry (a fresh machine's asset cache lacks them)
+    for name, path in iwer.iwer_paths(built_store(("motion",))).items():
         rt = iwer.retarget_iwer(iwer.parse_iwer_pose(path))
         print(f"iwer {name}: bone direction error mean {rt.bone_angle_deg.mean():.1f} deg")
         print(f"FIGURE iwer_{name}_error {rt.error_mm:.2f} mm")
