@@ -2,7 +2,10 @@
 
 Noisy joints (5 mm per coordinate) of random in-limit poses are fitted by
 - our Levenberg-Marquardt (the default) and the paper's conditioned gradient descent, one frame
-  per call and batched (all frames in one call);
+  per call (`fit`'s numpy solver), batched (all frames in one call) and `online`: one frame per
+  call through the compiled one-frame kernel (`OnlineFit`, `handmodel.fit_kernel`), what the
+  tracker runs per frame, reset before each problem (so from the same closed-form start, no warm
+  start from the previous problem);
 - scipy's least_squares (trust-region reflective, one frame per call) on the SAME residuals from
   the SAME start: the residual function is the plain forward kinematics (no Jacobian), and the
   analytic Jacobian is computed only when scipy asks for it (`jac=`).
@@ -13,7 +16,7 @@ medians, with min-max beside them.
 
 Equal stopping energy: ours runs first; scipy is then stopped, per problem, as soon as one of its
 residual evaluations reaches ours' final energy of that problem (within 0.1 %); the target is the
-higher of ours' one-frame and batched energies, so it is reached by both of ours' modes. The ratio
+highest of ours' three modes' energies, so it is reached by all of them. The ratio
 `speedup_vs_scipy_*` is scipy's time to that energy over ours. Problems where scipy never gets
 there are counted (scipy then runs to its own convergence, which is what is timed for them).
 scipy is also run to its own convergence, and the per-problem final energies of ours (one frame
@@ -35,11 +38,13 @@ import numpy as np  # noqa: E402
 from scipy.optimize import least_squares  # noqa: E402
 
 import handmodel as hm  # noqa: E402
-from handmodel.fitting import DEG, _apply_step, _forward, fk_with_jacobian, initial_theta  # noqa: E402
+from handmodel.fitting import DEG, OnlineFit, _apply_step, _forward, fk_with_jacobian, initial_theta  # noqa: E402
 from handmodel.kinematics import rest_geometry  # noqa: E402
 from handmodel.skeleton import JOINT_LIMITS  # noqa: E402
 
 RTOL = 1e-3  # "reaches ours' energy": within 0.1 %
+MODES = ("single", "batched", "online")
+"""One frame per call (numpy solver), all frames in one call, one frame per call compiled."""
 
 
 def make_data(n: int, seed: int = 0, noise_m: float = 0.005):
@@ -155,13 +160,24 @@ def main() -> None:
     def batched(method):
         return hm.fit(data[:n_batch], method=method, sequence=False)
 
+    fitters = {m: OnlineFit(method=m) for m in ("lm", "gd")}
+
+    def online(method):
+        f, out = fitters[method], np.empty(len(single))
+        for i, j in enumerate(single):
+            f.reset()  # no warm start from the previous problem
+            f.step(j)
+            out[i] = f.final_energy
+        return out
+
     # ours first (warm-up, energies), then scipy's targets from them
     energy, res_b = {}, {}
     for method in ("lm", "gd"):
         energy[method, "single"] = per_frame(method)
         res_b[method] = batched(method)
         energy[method, "batched"] = res_b[method].energy[:n_single]
-    targets = {m: np.maximum(energy[m, "single"], energy[m, "batched"]) for m in ("lm", "gd")}
+        energy[method, "online"] = online(method)
+    targets = {m: np.max([energy[m, md] for md in MODES], axis=0) for m in ("lm", "gd")}
     # scipy warm-up: one full pass to convergence (its energies are the reference)
     _, e_scipy, _ = sp.run()
 
@@ -170,6 +186,8 @@ def main() -> None:
         ("lm", "batched"): lambda: batched("lm"),
         ("gd", "single"): lambda: per_frame("gd"),
         ("gd", "batched"): lambda: batched("gd"),
+        ("lm", "online"): lambda: online("lm"),
+        ("gd", "online"): lambda: online("gd"),
         ("scipy", "converged"): lambda: sp.run(),
         ("scipy", "to_lm"): lambda: sp.run(targets["lm"]),
         ("scipy", "to_gd"): lambda: sp.run(targets["gd"]),
@@ -190,7 +208,7 @@ def main() -> None:
         f"{n_single} frames one per call, {n_batch} batched; {repeats} timed runs after a warm-up, per frame:"
     )
     for method in ("lm", "gd"):
-        for mode in ("single", "batched"):
+        for mode in MODES:
             print(f"{method} {mode}: {spread(times[method, mode])}")
             print(f"FIGURE fit_{method}_{mode}_ms {med[method, mode] * 1e3:.3f} ms/frame")
         print(f"FIGURE fit_{method}_energy {energy[method, 'single'].mean():.4f} energy")
@@ -203,15 +221,15 @@ def main() -> None:
 
     print(f"final energies per problem (first {n_single} frames), ours vs scipy run to convergence:")
     for method in ("lm", "gd"):
-        for mode in ("single", "batched"):
+        for mode in MODES:
             compare(f"{method} {mode}", energy[method, mode], e_scipy)
             rel = energy[method, mode] / e_scipy - 1.0
             print(f"FIGURE fit_{method}_{mode}_energy_over_scipy_median {np.median(rel) * 100:+.4f} %")
             print(f"FIGURE fit_{method}_{mode}_energy_over_scipy_worst {rel.max() * 100:+.4f} %")
     if args.per_problem:
-        print("problem  lm_single  lm_batched  gd_single  gd_batched  scipy")
+        print("problem  " + "  ".join(f"{m}_{md:>7}" for m in ("lm", "gd") for md in MODES) + "  scipy")
         for i in range(n_single):
-            row = [energy[m, md][i] for m in ("lm", "gd") for md in ("single", "batched")] + [e_scipy[i]]
+            row = [energy[m, md][i] for m in ("lm", "gd") for md in MODES] + [e_scipy[i]]
             print(f"{i:7d}  " + "  ".join(f"{v:9.4f}" for v in row))
 
     print("time to the same energy (scipy stopped at ours' final energy, per problem, within 0.1 %):")
@@ -225,7 +243,7 @@ def main() -> None:
         )
         print(f"FIGURE fit_scipy_to_{method}_energy_ms {med[key] * 1e3:.3f} ms/frame")
         print(f"FIGURE fit_scipy_reached_{method}_energy {ok.mean() * 100:.1f} %")
-        for mode in ("single", "batched"):
+        for mode in MODES:
             ratio = med[key] / med[method, mode]
             lo = min(times[key]) / max(times[method, mode])
             hi = max(times[key]) / min(times[method, mode])
