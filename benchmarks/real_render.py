@@ -1,5 +1,6 @@
 """The benchmarks' real Blender render: one frame of the demo scene as a production build renders
-it, rendered once and cached, shared by every benchmark that needs real layers."""
+it, rendered once and cached, shared by every benchmark that needs real layers; and the benchmarks'
+asset setup (`built_store`, `bank_folders`): what their renders and banks take from the asset store."""
 
 from __future__ import annotations
 
