@@ -52,7 +52,6 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from bench_render import render_timings  # noqa: E402
-from real_render import RENDER_ASSETS, built_store  # noqa: E402
 from revisions import export  # noqa: E402
 
 from generator.compositing.skin_sheet import catalogue_skins, swapped  # noqa: E402
@@ -87,7 +86,6 @@ class Run:
         self.old_tree = old_tree
 
     def spec(self, folder: Path, **render):
-        built_store(RENDER_ASSETS)  # a fresh machine's asset cache is empty
         return demo_spec(folder, frames=self.frames, resolution=self.resolution, preset="standard",
                          camera_names=self.cameras, **render)  # fmt: skip
 

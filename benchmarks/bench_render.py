@@ -47,8 +47,6 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from real_render import RENDER_ASSETS, built_store  # noqa: E402
-
 from generator.render.demo import demo_spec  # noqa: E402
 from generator.render.launcher import run_render_job  # noqa: E402
 from generator.scene.spec import save_spec, spec_from_dict, spec_to_dict  # noqa: E402
@@ -81,7 +79,6 @@ def job(spec, folder: Path, extra=()) -> dict:
 
 
 def scene(folder: Path, frames: int, resolution, preset: str, cameras, **render):
-    built_store(RENDER_ASSETS)  # a fresh machine's asset cache is empty
     return demo_spec(
         folder, frames=frames, resolution=resolution, preset=preset, camera_names=cameras, **render
     )

@@ -1,6 +1,7 @@
 """The benchmarks' real Blender render: one frame of the demo scene as a production build renders
-it, rendered once and cached, shared by every benchmark that needs real layers; and the benchmarks'
-asset setup (`built_store`, `bank_folders`): what their renders and banks take from the asset store."""
+it, rendered once and cached, shared by every benchmark that needs real layers (`demo_spec` builds
+the assets it renders on first use); and the benchmarks' asset setup for what else they take from
+the asset store (`built_store`, `bank_folders`: the catalogue a bank composites with)."""
 
 from __future__ import annotations
 
@@ -10,8 +11,6 @@ from pathlib import Path
 
 CACHE = Path.home() / ".cache" / "synthhands" / "bench_composite"
 """Where the renders are kept (one folder per size and render job)."""
-RENDER_ASSETS = ("hand", "skin", "hdri")
-"""The asset kinds the demo scene's render takes from the asset store."""
 BANK_ASSETS = {"textures": "texture", "skins": "skin", "backgrounds": "background"}
 """data.textures / skins / backgrounds (a training config's keys) and their asset kinds: the
 catalogue a build composites with."""
@@ -19,15 +18,12 @@ catalogue a build composites with."""
 
 def built_store(kinds):
     """The asset store (`AssetStore`: the user's cache, `$SYNTHHANDS_CACHE` included) with every
-    asset of `kinds` built, building what is missing now as `synthhands assets build` does: a fresh
-    machine's cache is empty, and a benchmark sets itself up rather than skip its figure."""
+    asset of `kinds` built (`AssetStore.ensure`): a fresh machine's cache is empty, and a
+    benchmark sets itself up rather than skip its figure."""
     from generator.assets import AssetStore
 
     store = AssetStore()
-    missing = store.missing([i for kind in kinds for i in store.ids(kind)])
-    if missing:
-        print(f"building {len(missing)} missing assets into {store.cache_dir} (once) ...", flush=True)
-        store.build(missing)
+    store.ensure([i for kind in kinds for i in store.ids(kind)], log=lambda m: print(m, flush=True))
     return store
 
 
@@ -85,7 +81,6 @@ def real_views(w: int, h: int, cache: Path = CACHE) -> list[tuple[Path, Path]]:
     from generator.render.launcher import run_render_job
     from generator.scene.spec import save_spec
 
-    built_store(RENDER_ASSETS)
     for old in cache.glob(f"{stem}*"):  # renders of another render job: what it no longer makes
         shutil.rmtree(old, ignore_errors=True)
     folder.mkdir(parents=True, exist_ok=True)

@@ -25,9 +25,7 @@ def _built(kinds):
     from generator.assets import AssetStore
 
     store = AssetStore()
-    missing = store.missing([i for kind in kinds for i in store.ids(kind)])
-    if missing:
-        store.build(missing)
+    store.ensure([i for kind in kinds for i in store.ids(kind)])
     return store
 
 

@@ -121,6 +121,16 @@ class AssetStore:
         ids = self.ids() if ids is None else list(ids)
         return [i for i in ids if not self.location(i).exists()]
 
+    def ensure(self, ids: Iterable[str], log: Callable[[str], None] | None = None) -> list[str]:
+        """Build those of `ids` that are missing (not the stale ones: no hashing, so it is cheap
+        to call before every use); returns the ids it built. log: told what is built first."""
+        missing = self.missing(ids)
+        if missing:
+            if log is not None:
+                log(f"building {len(missing)} missing assets into {self.cache_dir} ...")
+            self.build(missing)
+        return missing
+
     def stale(self, ids: Iterable[str] | None = None) -> list[str]:
         """Built assets whose file no longer matches the manifest's pin (e.g. after a manifest update)."""
         ids = self.ids() if ids is None else list(ids)

@@ -34,8 +34,7 @@ def catalogue_skins() -> dict[str, str]:
 
     store = AssetStore()
     skins = sorted(store.ids("skin"))
-    if store.missing(skins):
-        store.build(store.missing(skins))
+    store.ensure(skins)
     return {s: str(store.path(s)) for s in skins}
 
 

@@ -84,26 +84,26 @@ def demo_object(folder: Path, family: str = "can", seed: int = 0) -> tuple[Path,
     return mesh_path, checker_texture(folder / f"{family}_albedo.png", seed=seed)
 
 
-def hand_glb(side: str) -> str:
-    from generator.assets import AssetStore
-
-    return str(AssetStore().path(f"hand/webxr-generic-{side}"))
-
-
-def skin_texture(skin_id: str) -> str:
-    """Path of a skin albedo texture (built on first use: it is procedural, no download)."""
+def _asset(asset_id: str) -> str:
+    """Path of an asset of the store, built on first use (a fresh machine's cache is empty)."""
     from generator.assets import AssetStore
 
     store = AssetStore()
-    if store.missing([skin_id]):
-        store.build([skin_id])
-    return str(store.path(skin_id))
+    store.ensure([asset_id])
+    return str(store.path(asset_id))
+
+
+def hand_glb(side: str) -> str:
+    return _asset(f"hand/webxr-generic-{side}")
+
+
+def skin_texture(skin_id: str) -> str:
+    """Path of a skin albedo texture."""
+    return _asset(skin_id)
 
 
 def hdri(name: str = "studio") -> str:
-    from generator.assets import AssetStore
-
-    return str(AssetStore().path(f"hdri/{name}"))
+    return _asset(f"hdri/{name}")
 
 
 def demo_spec(

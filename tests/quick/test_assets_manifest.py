@@ -166,3 +166,14 @@ def test_unknown_asset_and_kind(tmp_path):
         store.ids("planet")
     with pytest.raises(AssetError, match="not built"):
         store.path("hand/webxr-generic-left")
+
+
+def test_demo_scene_builds_the_assets_it_renders_on_first_use(tmp_path, monkeypatch):
+    # a fresh machine's cache is empty: `synthhands render --demo` and the benchmarks' real render
+    # take the hand (npm registry, seconds), skin and HDRI through these lookups
+    from generator.render.demo import hand_glb
+
+    monkeypatch.setenv("SYNTHHANDS_CACHE", str(tmp_path / "cache"))
+    path = Path(hand_glb("right"))
+    assert path.is_file() and tmp_path / "cache" in path.parents
+    assert AssetStore().ensure(["hand/webxr-generic-right"]) == []  # there now: nothing built again
