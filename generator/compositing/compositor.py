@@ -31,17 +31,17 @@ corner of a texture image (Blender's convention).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import cv2
 import numpy as np
 
 from generator.compositing import _heap, _kernel
 from generator.compositing.bank import AugmentationBank
-from generator.config import to_dict
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig
 from generator.dataset.colorspace import linear_to_srgb, luminance, srgb_to_linear
 from generator.dataset.layers import (
@@ -142,12 +142,16 @@ class CompositeConfig:
 # ---------------------------------------------------------------- stages
 
 
+@functools.lru_cache(maxsize=16)
 def hue_matrix(deg: float) -> np.ndarray:
-    """(3, 3) float32 rotation of linear RGB about the grey axis by `deg` degrees."""
+    """(3, 3) float32 rotation of linear RGB about the grey axis by `deg` degrees (read-only, cached:
+    both views of a composite rotate by the same draw)."""
     a = math.radians(deg)
     c, s = math.cos(a), math.sin(a)
     k = np.array([[0, -1, 1], [1, 0, -1], [-1, 1, 0]], np.float64) / math.sqrt(3)
-    return (c * np.eye(3) + (1 - c) / 3 * np.ones((3, 3)) + s * k).astype(np.float32)
+    m = (c * np.eye(3) + (1 - c) / 3 * np.ones((3, 3)) + s * k).astype(np.float32)
+    m.flags.writeable = False
+    return m
 
 
 def sample_texture(
@@ -451,8 +455,10 @@ def _ideal_background_dropout(bg, L, lum, rendered, intr: Intrinsics, cfg: SR300
     return p
 
 
-def _config_key(cfg) -> tuple:
-    return tuple(sorted(to_dict(cfg).items()))
+def _config_key(cfg: SR300Config) -> tuple:
+    """A hashable key of the sensor config's values (its fields are scalars), for the caches of
+    what is derived from it: (name, value) pairs in field order."""
+    return tuple((f.name, getattr(cfg, f.name)) for f in fields(cfg))
 
 
 def _render_grazing(L: dict, intr: Intrinsics, cfg: SR300Config, key: tuple) -> np.ndarray:
@@ -569,15 +575,28 @@ def _render_light(L: dict) -> tuple[np.ndarray, float] | None:
     out = None
     pixels = None if box is None else _metered_pixels(L, box)
     if pixels is not None and len(pixels) >= 16:
-        lum = luminance(pixels[None])[0]
-        lum_median = float(np.median(lum, overwrite_input=True))  # both are temporaries: no copies
-        # (3, n) channel rows: the medians partition contiguous rows (the same values as a median
-        # down the columns of the (n, 3) pixels)
-        rows = np.ascontiguousarray(pixels.T)
-        out = (np.median(rows, axis=1, overwrite_input=True).astype(np.float64), lum_median)
+        # (4, n) rows: the luminance, then the channels (a median down the columns of the (n, 3)
+        # pixels takes the same values)
+        rows = np.vstack([luminance(pixels[None])[0], pixels.T])
+        medians = _row_medians(rows)
+        out = (medians[1:].astype(np.float64), float(medians[0]))
     if cache is not None:
         cache["light"] = out
     return out
+
+
+def _row_medians(rows: np.ndarray) -> np.ndarray:
+    """`np.median(rows, axis=1)` of finite (k, n) float32 rows (n >= 1), partitioned in place in
+    one call: (k,) float32. An even n takes the mean of the middle two as numpy's median does
+    (their float32 sum halved); np.median's own overhead (about 25 us a call) is a tenth of a
+    small composite's metering."""
+    n = rows.shape[1]
+    h = n // 2
+    if n % 2:
+        rows.partition(h, axis=1)
+        return rows[:, h].copy()
+    rows.partition((h - 1, h), axis=1)
+    return (rows[:, h - 1] + rows[:, h]) / np.float32(2)
 
 
 def _metered_pixels(L: dict, box) -> np.ndarray:

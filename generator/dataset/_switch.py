@@ -15,9 +15,17 @@ ENV = "SYNTHHANDS_COMPOSITOR_KERNEL"
 """Environment variable that selects the path: `numba` (default) or `numpy`."""
 
 
+_READ: dict[str | None, bool] = {}  # the variable's raw values seen -> the path they select
+
+
 def enabled() -> bool:
-    """True when the compiled kernels run (`SYNTHHANDS_COMPOSITOR_KERNEL`, default numba)."""
-    value = os.environ.get(ENV, "numba").strip().lower()
+    """True when the compiled kernels run (`SYNTHHANDS_COMPOSITOR_KERNEL`, default numba). A
+    composite asks about 40 times: the parse of each raw value is kept."""
+    raw = os.environ.get(ENV)
+    if raw in _READ:
+        return _READ[raw]
+    value = ("numba" if raw is None else raw).strip().lower()
     if value not in ("numba", "numpy"):
         raise ValueError(f"{ENV}={value!r}: expected 'numba' or 'numpy'")
-    return value == "numba"
+    _READ[raw] = value == "numba"
+    return _READ[raw]

@@ -11,6 +11,7 @@ SynthHands order (W, T0-T3, I0-I3, M0-M3, R0-R3, L0-L3; `handmodel.JOINT_NAMES`)
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
@@ -122,6 +123,20 @@ class Annotation:
         where = f"{self.key}.json"
         for f in self.fields():
             object.__setattr__(self, f.name, _parse(f, getattr(self, f.name), where))
+
+    def replace(self, **changes) -> Annotation:
+        """A copy with `changes` (field name -> value), each checked as `__init__` checks it; the
+        other fields were checked when this one was made and are shared, not checked again
+        (`dataclasses.replace` would: a build relabels every composite's annotation)."""
+        by_name = {f.name: f for f in self.fields()}
+        unknown = sorted(set(changes) - set(by_name))
+        if unknown:
+            raise TypeError(f"Annotation has no field(s) {', '.join(unknown)}")
+        new = copy.copy(self)
+        where = f"{changes.get('key', self.key)}.json"
+        for name, value in changes.items():
+            object.__setattr__(new, name, _parse(by_name[name], value, where))
+        return new
 
     # ------------------------------------------------------------------ schema
 

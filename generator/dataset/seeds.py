@@ -15,6 +15,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from generator.dataset import _switch
+
 
 class Stream(IntEnum):
     """The per-scene random streams."""
@@ -84,9 +86,18 @@ def sequence_seed(seed: int, camera_index: int, variant: int) -> int:
 
 
 def composite_streams(seed: int) -> dict[CompositeStage, np.random.Generator]:
-    """The per-stage generators of the composite with seed `seed`."""
-    children = np.random.SeedSequence(int(seed)).spawn(len(CompositeStage))
-    return {stage: np.random.default_rng(children[stage]) for stage in CompositeStage}
+    """The per-stage generators of the composite with seed `seed`: `default_rng` of each child of
+    `SeedSequence(seed).spawn`, in stage order (with the compiled kernels on, the same generators
+    from a compiled spawn: `generator.dataset._spawn`)."""
+    n = len(CompositeStage)
+    rngs = None
+    if _switch.enabled():
+        from generator.dataset._spawn import spawned_generators  # late: it imports numba
+
+        rngs = spawned_generators(int(seed), n)
+    if rngs is None:
+        rngs = [np.random.default_rng(c) for c in np.random.SeedSequence(int(seed)).spawn(n)]
+    return {stage: rngs[stage] for stage in CompositeStage}
 
 
 def object_mesh_seed(seed: int) -> int:

@@ -10,8 +10,6 @@ is the one place a build's `Annotation` is made; `with_pixel_labels` relabels it
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 import handmodel as hm
@@ -74,8 +72,8 @@ def with_pixel_labels(ann: Annotation, pixels: dict, render_hand: np.ndarray, **
     codes = joint_occlusion(
         ann.joints_3d, ann.joints_2d, pixels["part"], pixels["mask"], depth, ann.intrinsics
     )
-    return dataclasses.replace(
-        ann, visible=codes == VISIBLE, occlusion=codes,
+    return ann.replace(
+        visible=codes == VISIBLE, occlusion=codes,
         hand_visible_share=hand_visible_share(pixels["part"], render_hand), **changes,
     )  # fmt: skip
 

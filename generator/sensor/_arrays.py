@@ -28,8 +28,9 @@ def mask_box(mask: np.ndarray, margin: int = 0) -> tuple[slice, slice] | None:
         from generator.compositing import _kernel  # late: the numpy path never loads numba
 
         m = np.ascontiguousarray(mask).view(np.uint8)  # a strided loop would not vectorise
-        if w % 8 == 0 and m.ctypes.data % 8 == 0:
-            m = m.view(np.uint64)
+        if w % 8 == 0:  # whole words: eight pixels an OR, where the rows start on a word
+            words = m.view(np.uint64)
+            m = words if words.flags.aligned else m  # (`.flags`, not `.ctypes`: 4 us a call)
         r0, r1, c0, c1 = _kernel.mask_extent(m)
         if r0 < 0:
             return None

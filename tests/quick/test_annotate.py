@@ -165,3 +165,25 @@ def test_annotation_refuses_malformed_fields():
         Annotation.from_dict({**data, "intrinsics": {"fx": 1.0}})
     with pytest.raises(ValueError, match="field.*side.*missing"):
         Annotation.from_dict({k: v for k, v in data.items() if k != "side"})
+
+
+def test_replace_checks_what_it_changes_and_keeps_the_rest():
+    """`Annotation.replace` (how a build relabels each composite) gives what `dataclasses.replace`
+    gives, and refuses a malformed or unknown field, naming it."""
+    import dataclasses
+
+    spec = make_spec(frames=1)
+    key = "s/chest/00000000"
+    ann = annotate.sample_annotation(spec, 0, "chest", _empty_layers(), key=key, seed=3, sex="male")
+    codes = np.full(21, SELF_OCCLUDED, np.int64)
+    visible = [True] * 10 + [False] * 11
+    changes = dict(visible=visible, occlusion=codes, hand_visible_share=0.5, seed=9)
+    got, want = ann.replace(**changes), dataclasses.replace(ann, **changes)
+    assert got.to_json() == want.to_json() and got.visible.dtype == bool and got.seed == 9
+    assert ann.seed == 3 and got.joints_3d is ann.joints_3d  # a copy; what did not change is shared
+    with pytest.raises(ValueError, match="s/chest/00000000.json.*occlusion.*shape"):
+        ann.replace(occlusion=codes[:20])
+    with pytest.raises(ValueError, match="joints_3d.*NaN"):
+        ann.replace(joints_3d=np.full((21, 3), np.nan))
+    with pytest.raises(TypeError, match="no field.*occluded"):
+        ann.replace(occluded=codes)

@@ -442,3 +442,18 @@ def test_registered_colour_without_a_colour_view_comes_from_the_colour_render(la
     a = composite(layers, seed=6, bank=bank, rig=rig, color_layers=color_layers)
     b = composite(layers, seed=6, bank=bank, rig=rig, color_layers=color_layers, config=only_depth)
     assert b["color"] is None and np.array_equal(a["color_on_depth"], b["color_on_depth"])
+
+
+def test_row_medians_are_numpys_medians():
+    """The exposure meter's one-call medians against `np.median` down each row: odd and even
+    lengths (the mean of the middle two), ties, one value, and rows of different spread."""
+    from generator.compositing.compositor import _row_medians
+
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 3, 16, 17, 1000, 1001, 40_000):
+        rows = rng.random((4, n), np.float32) * np.array([[1.0], [0.1], [3.0], [1e-4]], np.float32)
+        rows[2, : n // 3] = 0.5  # ties around the middle
+        want = np.median(rows, axis=1)
+        got = _row_medians(rows.copy())
+        assert got.dtype == np.float32 and got.shape == (4,)
+        assert np.array_equal(got, want), n

@@ -266,6 +266,24 @@ def test_small_kernels(monkeypatch):
     assert 0 < len(got) < 95 * 147 and got.flags.c_contiguous
 
 
+def test_composite_streams_kernel(monkeypatch):
+    """The compiled spawn gives numpy's generators, state for state (`SeedSequence(seed).spawn`,
+    `default_rng` of each child), for seeds of one and two 32-bit words, the words' edges and the
+    largest sample seeds; a seed of three words falls back to numpy (it cannot be wrong there)."""
+    from generator.dataset import _spawn, seeds
+
+    rng = np.random.default_rng(3)
+    cases = [0, 1, 2**31, 2**32 - 1, 2**32, 2**32 + 1, 2**63 - 1, 2**64 - 1, 2**64 + 7]
+    cases += [int(s) for s in rng.integers(0, 2**63, 300)] + [int(s) for s in rng.integers(0, 2**32, 100)]
+    for seed in cases:
+        want, got = both(monkeypatch, seeds.composite_streams, seed)
+        assert list(want) == list(got) == list(seeds.CompositeStage)
+        for stage in want:
+            assert want[stage].bit_generator.state == got[stage].bit_generator.state, (seed, stage)
+        assert want[seeds.CompositeStage.COLOR].random() == got[seeds.CompositeStage.COLOR].random()
+    assert _spawn.spawned_generators(2**64, 5) is None
+
+
 def test_mask_box_kernel(monkeypatch):
     """`mask_box` with the kernel (whole-word rows and byte rows) gives numpy's boxes: masks of
     widths that are and are not multiples of 8, strided views (copied first), a lone pixel in
@@ -283,6 +301,11 @@ def test_mask_box_kernel(monkeypatch):
         cases.append(rng.random((h, w)) < 0.01)
     full = rng.random((130, 180)) < 0.002
     cases += [full[3:-5, 4:164], full[::2, 1:], full[5:40, 8:72]]  # views, one of whole-word rows
+    flat = np.zeros(1 + 24 * 64, bool)  # contiguous whole-word rows that start off a word
+    odd = flat[1:].reshape(24, 64)
+    odd[[2, 20], [9, 58]] = True
+    assert not odd.view(np.uint8).view(np.uint64).flags.aligned
+    cases.append(odd)
     found = 0
     for m in cases:
         for margin in (0, 2, 500):
