@@ -7,14 +7,23 @@ import subprocess
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
+MANIFEST = "assets_manifest.yaml"
 
 
 def export(rev: str, dest: Path, paths: tuple[str, ...] = ()) -> Path:
-    """Git revision `rev` (only `paths` when given) extracted into `dest` (created); returns it."""
+    """Git revision `rev` (only `paths` when given, and the asset manifest at its root: the
+    generator's asset store reads it there) extracted into `dest` (created); returns it."""
     dest.mkdir(parents=True, exist_ok=True)
+    if paths:
+        paths = (*paths, *(p for p in (MANIFEST,) if p not in paths and _in_revision(rev, p)))
     archive = subprocess.run(["git", "archive", rev, *paths], cwd=REPO, capture_output=True, check=True)
     subprocess.run(["tar", "-x", "-C", str(dest)], input=archive.stdout, check=True)
     return dest
+
+
+def _in_revision(rev: str, path: str) -> bool:
+    found = subprocess.run(["git", "cat-file", "-e", f"{rev}:{path}"], cwd=REPO, capture_output=True)
+    return found.returncode == 0
 
 
 def require_tree(tree: str, *modules) -> None:
