@@ -42,6 +42,7 @@ import numpy as np
 
 from generator.compositing import _heap, _kernel
 from generator.compositing.bank import AugmentationBank
+from generator.dataset import _switch
 from generator.dataset.calibration import NATIVE_WIDTH, Intrinsics, Rig
 from generator.dataset.colorspace import linear_to_srgb, luminance, srgb_to_linear
 from generator.dataset.layers import (
@@ -629,6 +630,7 @@ def foreground_gains(L: dict, cfg: ColorCameraConfig, cp: dict) -> np.ndarray:
     return gains * camera_gains(cp)
 
 
+@_switch.pinned()  # one read of the kernel switch for the whole composite
 def composite(
     layers: dict,
     *,
@@ -911,6 +913,7 @@ def _kernel_srgb_tables():
     return cs._SRGB_DECODE, cs._SRGB_ENCODE16, float(cs._ENC_N - 1)
 
 
+@_switch.pinned()
 def chroma_export(
     layers: dict,
     *,

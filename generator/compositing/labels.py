@@ -25,6 +25,8 @@ Codes: `generator.dataset.annotation`.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from generator.dataset.annotation import (
@@ -41,6 +43,7 @@ WINDOW_M = 0.004
 """Half side (m, at the joint's depth) of the window searched for the joint's own skin."""
 DEPTH_SLACK_M = np.array([0.04, 0.035, 0.02, 0.02, 0.02] + [0.03, 0.02, 0.02, 0.02] * 4)
 """How far in front of a joint its own visible skin may lie (m): the local half-thickness."""
+_SLACK = DEPTH_SLACK_M.tolist()  # as Python floats, for the per-joint loop
 MAX_WINDOW_PX = 8
 
 
@@ -60,21 +63,26 @@ def joint_occlusion(
     v = np.rint(pixels[:, 1]).astype(int)
     z = joints_cam[:, 2]
     inside = (z > 0) & (u >= 0) & (u < W) & (v >= 0) & (v < H)
-    for j in np.flatnonzero(inside):
-        zj, lo = z[j], z[j] - DEPTH_SLACK_M[j]
-        pc, dc = int(part[v[j], u[j]]), float(depth[v[j], u[j]])
-        if pc in JOINT_PARTS[j] and dc >= lo:
+    js = np.flatnonzero(inside)
+    vs, us = v[js], u[js]
+    # the pixels' values as Python scalars in one gather each (21 numpy scalar reads a joint cost
+    # more than the labels' arithmetic)
+    looked = zip(js.tolist(), part[vs, us].tolist(), depth[vs, us].tolist(), mask[vs, us].tolist())
+    for j, pc, dc, mc in looked:
+        zj = float(z[j])
+        if pc in JOINT_PARTS[j] and dc >= zj - _SLACK[j]:
             codes[j] = VISIBLE
-        elif mask[v[j], u[j]] == MASK_OBJECT:
+        elif mc == MASK_OBJECT:
             codes[j] = OBJECT_OCCLUDED
         elif pc != PART_NONE:
             codes[j] = SELF_OCCLUDED
         elif 0 < dc < zj:
             codes[j] = BACKGROUND_OCCLUDED
         else:  # nothing in front of the joint: its own skin beside it, on the silhouette?
-            r = int(np.clip(np.ceil(WINDOW_M * intr.fx / zj - 1e-9), 1, MAX_WINDOW_PX))
-            win = slice(max(v[j] - r, 0), v[j] + r + 1), slice(max(u[j] - r, 0), u[j] + r + 1)
-            own = _own_parts(part[win], j) & (depth[win] >= lo)
+            r = min(max(math.ceil(WINDOW_M * intr.fx / zj - 1e-9), 1), MAX_WINDOW_PX)
+            vj, uj = int(v[j]), int(u[j])
+            win = slice(max(vj - r, 0), vj + r + 1), slice(max(uj - r, 0), uj + r + 1)
+            own = _own_parts(part[win], j) & (depth[win] >= z[j] - DEPTH_SLACK_M[j])
             codes[j] = VISIBLE if own.any() else BACKGROUND_OCCLUDED
     return codes
 

@@ -1,14 +1,16 @@
 """The one switch between the compiled (numba) kernels and their numpy reference paths.
 
-`SYNTHHANDS_COMPOSITOR_KERNEL=numba` (the default) or `numpy`, read at every call (`enabled`), so
-a test or a benchmark can switch within one process. It selects the compositor's kernels
-(`generator.compositing._kernel`), the sensor model's and the layers' finiteness check
-(`generator.dataset._finite`); it lives here, on the ground floor, so that the data contract can
-read it without importing the compositor (or numba).
+`SYNTHHANDS_COMPOSITOR_KERNEL=numba` (the default) or `numpy`, read at every call (`enabled`;
+once per composite: `pinned`), so a test or a benchmark can switch within one process. It
+selects the compositor's kernels (`generator.compositing._kernel`), the sensor model's and the
+layers' finiteness check (`generator.dataset._finite`); it lives here, on the ground floor, so
+that the data contract can read it without importing the compositor (or numba).
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 
 ENV = "SYNTHHANDS_COMPOSITOR_KERNEL"
@@ -16,11 +18,17 @@ ENV = "SYNTHHANDS_COMPOSITOR_KERNEL"
 
 
 _READ: dict[str | None, bool] = {}  # the variable's raw values seen -> the path they select
+_PINNED: contextvars.ContextVar[bool | None] = contextvars.ContextVar("synthhands_kernel", default=None)
 
 
 def enabled() -> bool:
-    """True when the compiled kernels run (`SYNTHHANDS_COMPOSITOR_KERNEL`, default numba). A
-    composite asks about 40 times: the parse of each raw value is kept."""
+    """True when the compiled kernels run (`SYNTHHANDS_COMPOSITOR_KERNEL`, default numba); inside
+    `pinned()`, what the variable said on entry."""
+    pin = _PINNED.get()
+    return _read() if pin is None else pin
+
+
+def _read() -> bool:
     raw = os.environ.get(ENV)
     if raw in _READ:
         return _READ[raw]
@@ -29,3 +37,18 @@ def enabled() -> bool:
         raise ValueError(f"{ENV}={value!r}: expected 'numba' or 'numpy'")
     _READ[raw] = value == "numba"
     return _READ[raw]
+
+
+@contextlib.contextmanager
+def pinned():
+    """Read the variable once for a block (a composite asks about 40 times; each read of the
+    environment costs 2-3 us, an unset variable more: a KeyError inside `os.environ.get`). Per
+    thread (a context variable); nested blocks keep the outer one's value."""
+    if _PINNED.get() is not None:
+        yield
+        return
+    token = _PINNED.set(_read())
+    try:
+        yield
+    finally:
+        _PINNED.reset(token)

@@ -82,6 +82,29 @@ def test_chroma_export_matches(monkeypatch, colour):
     assert_same(ref, got, ("color", "color_on_depth", "depth", "depth_m", "mask"))
 
 
+def test_the_switch_is_read_once_per_composite(monkeypatch):
+    """A composite reads the switch on entry and keeps it (`_switch.pinned`), also for the helpers
+    that ask again; outside one, each call reads the variable, so a process switches between
+    composites. Checked by what runs: the sensor model's compiled depth edges or not."""
+    from generator.dataset import _switch
+    from generator.sensor import sr300
+
+    layers = validate_layers(hand_object_layers(W, H))
+    calls = []
+    real = sr300._edges_compiled
+    monkeypatch.setattr(sr300, "_edges_compiled", lambda *a, **k: calls.append(1) or real(*a, **k))
+    for kernel, expected in (("numpy", 0), ("numba", 1), ("numpy", 1)):
+        run(kernel, monkeypatch, composite, layers, seed=1, bank=AugmentationBank())
+        assert len(calls) == expected, kernel
+    monkeypatch.setenv(_kernel.ENV, "numba")
+    with _switch.pinned():
+        monkeypatch.setenv(_kernel.ENV, "numpy")
+        assert _kernel.enabled()  # the value on entry
+        with _switch.pinned():  # nested: the outer value
+            assert _kernel.enabled()
+    assert not _kernel.enabled()  # read again after the block
+
+
 def test_kernel_switch_rejects_unknown_values(monkeypatch):
     monkeypatch.setenv(_kernel.ENV, "cuda")
     with pytest.raises(ValueError, match=_kernel.ENV):
