@@ -47,11 +47,12 @@ def all_finite_many(arrays: list[np.ndarray]) -> bool:
     groups: dict[int, list[np.ndarray]] = {}
     for arr in arrays:
         flat = arr.reshape(-1)
-        if flat.size % 2 or flat.ctypes.data % 8:
+        words = None if flat.size % 2 else flat.view(np.uint64)
+        if words is None or not words.flags.aligned:  # (`.flags`: `.ctypes` costs 4 us a layer)
             if not all_finite(flat):
                 return False
             continue
-        groups.setdefault(flat.size, []).append(flat.view(np.uint64))
+        groups.setdefault(flat.size, []).append(words)
     for views in groups.values():
         for i in range(0, len(views), 4):
             four = views[i : i + 4]
@@ -68,6 +69,7 @@ def all_finite(arr: np.ndarray) -> bool:
     even = flat.size - flat.size % 2
     if flat.size % 2 and not np.isfinite(flat[-1]):
         return False
-    if flat.ctypes.data % 8:  # a view at a 4-byte offset: the packed view would be unaligned
+    words = flat[:even].view(np.uint64)
+    if not words.flags.aligned:  # a view at a 4-byte offset: the packed loads would be unaligned
         return bool(np.isfinite(flat).all())
-    return not _any_all_ones_exponent(flat[:even].view(np.uint64))
+    return not _any_all_ones_exponent(words)
