@@ -625,7 +625,7 @@ def foreground_gains(L: dict, cfg: ColorCameraConfig, cp: dict) -> np.ndarray:
         y = float(luminance(rgb[None, None].astype(np.float32))[0, 0])
         gains = (y / rgb) ** cfg.auto_white_balance
         if cp.get("auto_exposure_target", 0.0) > 0 and lum > 1e-6:
-            gains *= float(np.clip(cp["auto_exposure_target"] / lum, 1 / 8, 8))
+            gains *= min(max(cp["auto_exposure_target"] / lum, 1 / 8), 8.0)  # (np.clip: 10 us a scalar)
     cp["foreground_gains"] = [float(g) for g in gains]
     return gains * camera_gains(cp)
 

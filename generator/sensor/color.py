@@ -321,7 +321,7 @@ def _gather(img: np.ndarray, u: np.ndarray, v: np.ndarray, interpolation) -> np.
     """img sampled at the (N,) float coordinates (u, v): cv2.remap on rows of at most 4096 points
     (its maps are limited to 32767 columns)."""
     n = u.size
-    cols = 4096
+    cols = max(min(n, 4096), 1)  # (a full row for a few points would remap 4,096)
     rows = -(-n // cols)
     mu = np.zeros(rows * cols, np.float32)
     mv = np.zeros(rows * cols, np.float32)
