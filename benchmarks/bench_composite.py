@@ -18,7 +18,9 @@ Two figures, both printed by a plain run, with the targets (>= 200/s at 320x240,
   printed apart: EXR decoding and PNG encoding (the render reader's and the shard writer's), the
   decoding of the catalogue into the worker's asset cache (once per process), numba's compile
   (once per machine: `cache=True`). Both compositor paths are timed, interleaved round by round:
-  the compiled kernels (`generator.compositing._kernel`) and the numpy reference.
+  the compiled kernels (`generator.compositing._kernel`) and the numpy reference. Then the
+  fixed part of a composite (`composite_production_fixed_ms`): the same samples made at 64x48,
+  where the pixels cost almost nothing.
 - today's figure (`composite_<size>_*`, kept for comparison with earlier runs): one set of
   synthetic render layers (the numpy capsule hand holding a sphere in front of a wall,
   `generator.compositing.synthetic`) composited many times with a procedural bank of 8 textures,
@@ -436,7 +438,7 @@ def production(n: int, rounds: int) -> None:
     from generator.compositing._kernel import ENV
 
     try:  # rendered once per machine (the assets it needs are built first)
-        for size in TARGETS:
+        for size in (*TARGETS, FIXED_SIZE):
             real_views(*size)
     except Exception as err:  # noqa: BLE001 - any failure of the render job
         # the production figure is the one the targets are for: without it the run has failed
@@ -447,6 +449,7 @@ def production(n: int, rounds: int) -> None:
     print(f"FIGURE composite_numba_compile_s {jit:.1f} s")
     print(f"production bank: {len(bank.textures)} textures, {len(bank.skins)} skins, "
           f"{len(bank.backgrounds)} backgrounds, cache budget {bank.cache_mb:.0f} MB")  # fmt: skip
+    per_size = {}
     for (w, h), target in TARGETS.items():
         os.environ[ENV] = "numba"
         t0 = time.perf_counter()
@@ -488,6 +491,24 @@ def production(n: int, rounds: int) -> None:
         print(f"FIGURE composite_production_{w}x{h}_catalogue_fill_s {fill:.2f} s")
         print(f"FIGURE composite_production_{w}x{h}_cache_mb {nbytes / 2**20:.0f} MB")
         print(f"FIGURE composite_production_{w}x{h}_first_s {first:.2f} s")
+        per_size[w, h] = r["best"]["numba"][0]
+    fixed_part(bank, n, rounds, per_size)
+
+
+FIXED_SIZE = (64, 48)
+"""The size at which a composite's pixels cost almost nothing: its time there is the fixed part."""
+
+
+def fixed_part(bank: AugmentationBank, n: int, rounds: int, per_size: dict) -> None:
+    """The part of a production composite that does not grow with the pixels (Python and numpy
+    call overheads, the per-render metering, dispatching the kernels): the same production
+    samples made at `FIXED_SIZE`, compiled kernels, printed beside the targets' sizes' times."""
+    r = bench_production(*FIXED_SIZE, bank, n, rounds, warm=160)
+    fixed = r["best"]["numba"][0]
+    shares = ", ".join(f"{fixed / t * 100:.0f} % of a {w}x{h} sample" for (w, h), t in per_size.items())
+    print(f"fixed part of a production composite (the same samples at {FIXED_SIZE[0]}x{FIXED_SIZE[1]}, "
+          f"kernels, best of {rounds} rounds of {n}): {fixed * 1e3:.2f} ms; {shares}")  # fmt: skip
+    print(f"FIGURE composite_production_fixed_ms {fixed * 1e3:.2f} ms")
 
 
 def main() -> None:
