@@ -6,7 +6,7 @@ floating-point error state, each child coerces its entropy through numpy arrays)
 production composite at 320x240. The hashing itself is a few hundred 32-bit multiplies: here it
 runs in one compiled call, and each PCG64 is seeded from the state words it makes
 (`_Fixed`, an `ISeedSequence`), so the generators are those of the reference, state for state
-(`tests/quick/test_seeds.py` compares them over many seeds). The constants and steps are
+(`test_composite_streams_kernel` compares them over many seeds). The constants and steps are
 SeedSequence's (numpy/random/bit_generator.pyx, pool size 4).
 """
 
