@@ -26,3 +26,17 @@ def test_benchmark_setup_builds_missing_assets_into_the_users_cache(tmp_path, mo
     assert f"building {len(ids)} missing assets" in capsys.readouterr().out
     real_render.built_store(("motion",))  # all there: nothing is built again
     assert "building" not in capsys.readouterr().out
+
+
+def test_a_revision_exported_for_against_carries_the_asset_manifest(tmp_path):
+    """`--against REV` workers run REV's code from a partial export; its asset store reads the
+    manifest at the tree's root, so the export must carry it (without: "the worker for REV
+    failed" on every run)."""
+    sys.path.insert(0, str(BENCHMARKS))
+    try:
+        from revisions import export
+    finally:
+        sys.path.remove(str(BENCHMARKS))
+    tree = export("HEAD", tmp_path / "rev", ("generator", "handmodel"))
+    assert (tree / "assets_manifest.yaml").is_file() and (tree / "generator" / "assets").is_dir()
+    assert not (tree / "training").exists()  # still only what was asked for, and the manifest
