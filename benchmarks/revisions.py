@@ -14,8 +14,8 @@ def export(rev: str, dest: Path, paths: tuple[str, ...] = ()) -> Path:
     """Git revision `rev` (only `paths` when given, and the asset manifest at its root: the
     generator's asset store reads it there) extracted into `dest` (created); returns it."""
     dest.mkdir(parents=True, exist_ok=True)
-    if paths:
-        paths = (*paths, *(p for p in (MANIFEST,) if p not in paths and _in_revision(rev, p)))
+    if paths and MANIFEST not in paths and _in_revision(rev, MANIFEST):
+        paths = (*paths, MANIFEST)
     archive = subprocess.run(["git", "archive", rev, *paths], cwd=REPO, capture_output=True, check=True)
     subprocess.run(["tar", "-x", "-C", str(dest)], input=archive.stdout, check=True)
     return dest

@@ -67,10 +67,12 @@ def joint_occlusion(
     vs, us = v[js], u[js]
     # the pixels' values as Python scalars in one gather each (21 numpy scalar reads a joint cost
     # more than the labels' arithmetic)
-    looked = zip(js.tolist(), part[vs, us].tolist(), depth[vs, us].tolist(), mask[vs, us].tolist())
-    for j, pc, dc, mc in looked:
+    looked = zip(js.tolist(), vs.tolist(), us.tolist(), part[vs, us].tolist(), depth[vs, us].tolist(),
+                 mask[vs, us].tolist())  # fmt: skip
+    for j, vj, uj, pc, dc, mc in looked:
         zj = float(z[j])
-        if pc in JOINT_PARTS[j] and dc >= zj - _SLACK[j]:
+        lo = zj - _SLACK[j]
+        if pc in JOINT_PARTS[j] and dc >= lo:
             codes[j] = VISIBLE
         elif mc == MASK_OBJECT:
             codes[j] = OBJECT_OCCLUDED
@@ -80,9 +82,8 @@ def joint_occlusion(
             codes[j] = BACKGROUND_OCCLUDED
         else:  # nothing in front of the joint: its own skin beside it, on the silhouette?
             r = min(max(math.ceil(WINDOW_M * intr.fx / zj - 1e-9), 1), MAX_WINDOW_PX)
-            vj, uj = int(v[j]), int(u[j])
             win = slice(max(vj - r, 0), vj + r + 1), slice(max(uj - r, 0), uj + r + 1)
-            own = _own_parts(part[win], j) & (depth[win] >= z[j] - DEPTH_SLACK_M[j])
+            own = _own_parts(part[win], j) & (depth[win] >= lo)
             codes[j] = VISIBLE if own.any() else BACKGROUND_OCCLUDED
     return codes
 

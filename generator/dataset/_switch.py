@@ -17,7 +17,6 @@ ENV = "SYNTHHANDS_COMPOSITOR_KERNEL"
 """Environment variable that selects the path: `numba` (default) or `numpy`."""
 
 
-_READ: dict[str | None, bool] = {}  # the variable's raw values seen -> the path they select
 _PINNED: contextvars.ContextVar[bool | None] = contextvars.ContextVar("synthhands_kernel", default=None)
 
 
@@ -29,14 +28,10 @@ def enabled() -> bool:
 
 
 def _read() -> bool:
-    raw = os.environ.get(ENV)
-    if raw in _READ:
-        return _READ[raw]
-    value = ("numba" if raw is None else raw).strip().lower()
+    value = os.environ.get(ENV, "numba").strip().lower()
     if value not in ("numba", "numpy"):
         raise ValueError(f"{ENV}={value!r}: expected 'numba' or 'numpy'")
-    _READ[raw] = value == "numba"
-    return _READ[raw]
+    return value == "numba"
 
 
 @contextlib.contextmanager
