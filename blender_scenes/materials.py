@@ -84,9 +84,16 @@ def _arm_texels(nt, path: str, arm_uvs):
 
 
 def skin_material(
-    texture: str, color, roughness: float, subsurface_radius_mm: float, arm_uvs=None, name="skin"
+    texture: str,
+    color,
+    roughness: float,
+    subsurface_radius_mm: float,
+    arm_uvs=None,
+    name="skin",
+    subsurface_method="RANDOM_WALK",
 ):
-    """Principled skin: albedo from `texture` (or `color`), subsurface scattering, noisy roughness.
+    """Principled skin: albedo from `texture` (or `color`), subsurface scattering (Cycles'
+    `subsurface_method`), noisy roughness.
 
     arm_uvs: (dorsal, palmar) UVs of the hand texture for the arm, which has no place in it: its
     back takes the colour of the back of the wrist, its inner side that of the palm's side
@@ -110,7 +117,7 @@ def skin_material(
     ramp.inputs["To Max"].default_value = min(1.0, roughness + 0.12)
     nt.links.new(noise.outputs["Fac"], ramp.inputs["Value"])
     nt.links.new(ramp.outputs["Result"], bsdf.inputs["Roughness"])
-    bsdf.subsurface_method = "RANDOM_WALK"
+    bsdf.subsurface_method = subsurface_method
     bsdf.inputs["Subsurface Weight"].default_value = 1.0 if subsurface_radius_mm > 0 else 0.0
     # skin scatters red furthest (Jensen et al. 2001 ratios), scaled to the requested radius
     bsdf.inputs["Subsurface Radius"].default_value = (1.0, 0.35, 0.2)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from generator.compositing.compositor import CompositeConfig
 from generator.config import ConfigError
 from generator.scene.cameras import CAMERA_NAMES
-from generator.scene.spec import DEPTH_VIEWS, check_depth_view
+from generator.scene.spec import ARM_SUBSURFACE, DEPTH_VIEWS, check_depth_view
 
 MOTION_SOURCES = ("procedural", "captured", "mix")
 
@@ -99,6 +99,10 @@ class RenderSettings:
     "geometry" (one sample, no denoising: about 8 % of a shaded render) needs `color_camera`,
     whose render then makes every colour; "auto" is "geometry" with the colour camera, else
     "shaded"."""
+
+    arm_subsurface: str = field(default="random_walk", metadata=dict(choices=ARM_SUBSURFACE))
+    """The arm's subsurface scattering (`generator.scene.spec.RenderSpec.arm_subsurface`):
+    "burley" renders for about 0.75x the CPU, with the arm's look changed (docs/render.md)."""
 
     def __post_init__(self):
         if len(self.resolution) != 2 or not all(16 <= v <= 4096 for v in self.resolution):

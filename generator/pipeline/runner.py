@@ -221,6 +221,7 @@ def make_scene_spec(ctx: BuildContext, config: BuildConfig, plan: planning.Scene
             threads=r.threads or ctx.render_threads,
             color_camera=r.color_camera,
             depth_view=r.resolved_depth_view(),
+            arm_subsurface=r.arm_subsurface,
             raw_preview=False,  # a build composites from the EXRs; the previews would be deleted unread
         ),
     )

@@ -65,6 +65,9 @@ swap, which reads them) came out as good as with "Balanced" for less CPU (docs/r
 LIGHT_QUALITIES = ("None", "Fast", "Balanced", "High")
 """`denoise_light_quality`'s values: OIDN's qualities, or "None" (the light layers as rendered)."""
 
+ARM_SUBSURFACE = ("random_walk", "burley")
+"""`RenderSpec.arm_subsurface`'s choices."""
+
 DEPTH_VIEWS = ("shaded", "geometry")
 """`RenderSpec.depth_view`'s choices."""
 
@@ -284,6 +287,12 @@ class RenderSpec:
     and its colour layers are not an image (noisy, undenoised). Needs `color_camera`, whose render
     then makes every colour the compositor shows (about 8 % of a shaded render's CPU;
     docs/render.md)."""
+
+    arm_subsurface: str = field(default="random_walk", metadata=dict(choices=ARM_SUBSURFACE))
+    """The arm's subsurface scattering (the hand's is always Cycles' random walk). "burley": the
+    diffusion profile, about 0.75x the CPU of a render over the five cameras, at a look that differs
+    from the random walk's by more than the standard preset's noise (docs/render.md, "The arm's
+    subsurface scattering"), so not the default."""
 
     def __post_init__(self):
         if len(self.resolution) != 2 or not all(8 <= v <= 8192 for v in self.resolution):
