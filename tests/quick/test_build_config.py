@@ -199,3 +199,20 @@ def test_train_and_test_splits_share_no_background_texture_or_scene():
     assert plan.plan_scene(base, 3, cat).seed == int(state[0] >> np.uint64(1))  # `all`: as before
     with pytest.raises(ConfigError, match="split"):
         load_config(CONFIGS / "small.yaml", BuildConfig, {"split": "holdout"})
+
+
+@pytest.mark.parametrize("arm_subsurface", ["random_walk", "burley"])
+def test_the_scene_spec_carries_the_builds_render_settings(tmp_path, arm_subsurface):
+    """What the build config sets for the render reaches the render job's spec (`make_scene_spec`)."""
+    from generator.pipeline.runner import BuildContext, make_scene_spec
+
+    overrides = {"render": {"arm_subsurface": arm_subsurface, "depth_view": "shaded"}, "frames_per_scene": 2}
+    cfg = load_config(CONFIGS / "demo.yaml", BuildConfig, overrides)
+    index = next(i for i in range(cfg.total_scenes) if not plan.plan_scene(cfg, i, CATALOGUE).object_family)
+    p = plan.plan_scene(cfg, index, CATALOGUE)
+    paths = {f"hand/webxr-generic-{side}": f"/assets/{side}.glb" for side in ("left", "right")}
+    paths |= {a: f"/assets/{a}.png" for kind in CATALOGUE.values() for a in kind}
+    ctx = BuildContext(config=to_dict(cfg), out_dir=str(tmp_path), catalogue=CATALOGUE, asset_paths=paths)
+    spec, _, _ = make_scene_spec(ctx, cfg, p, tmp_path / "work")
+    assert spec.render.arm_subsurface == arm_subsurface
+    assert spec.render.depth_view == "shaded" and spec.render.resolution == cfg.render.resolution
