@@ -29,6 +29,11 @@ CPU hits both alike. Each build's CPU-s are its process tree's (`wait4`). Per ro
 CPU-s per sample, then the geometric mean over rounds and their range. `--against HEAD` gives the
 method's own spread (the same code on both sides).
 
+`--render-set KEY=VALUE [...]`: render settings of the build config (`render.KEY`) for this tree's
+builds; with `--concurrent` (and no `--against`, one `--composites` value) this tree's builds with
+and without them side by side, as above: what a render setting such as `arm_subsurface=burley`
+saves end to end, without the host's drift.
+
 `--composites N [N ...]`: `composites_per_render` of the builds (1, as production's config, by
 default); several values build once each, in turn. The samples of one render share its pose,
 camera and light and differ in the compositor's draws (texture, skin, background, sensor noise),
@@ -59,7 +64,8 @@ PRODUCTION_FRAMES = 40
 CAMERAS = ["head_centre", "head_side", "shoulder_same", "shoulder_other", "chest"]
 
 
-def config(frames: int, color_camera: bool, composites: int = 1) -> dict:
+def config(frames: int, color_camera: bool, composites: int = 1, render: dict | None = None) -> dict:
+    """The build config; `render`: settings over the render section's."""
     return {
         "name": "cost",
         "seed": 11,
@@ -70,7 +76,8 @@ def config(frames: int, color_camera: bool, composites: int = 1) -> dict:
         "frames_per_scene": frames,
         "frame_step": 5,
         "cameras": CAMERAS,
-        "render": {"resolution": [640, 480], "preset": "standard", "color_camera": color_camera},
+        "render": {"resolution": [640, 480], "preset": "standard", "color_camera": color_camera}
+        | (render or {}),
         "composites_per_render": composites,
         "scenes_per_shard": 1,
         "raw_layers": True,
@@ -120,20 +127,21 @@ def check_build(proc: subprocess.Popen, out: Path) -> None:
         sys.exit(f"build into {out} failed (exit {proc.returncode}):\n{tail}")
 
 
-def concurrent(sides: list[tuple[str, Path, int]], tmp: Path, frames: int, rounds: int) -> list[list[float]]:
+def concurrent(sides: list[tuple], tmp: Path, frames: int, rounds: int) -> list[list[float]]:
     """Per round, the CPU-s per sample of two builds run at the same time on one CPU each (swapped
     every round), colour camera rendered, one render thread: sides are (label, code tree,
-    composites per render), this tree and REV, or this tree at two `--composites` values."""
+    composites per render, render settings), this tree and REV, this tree at two `--composites`
+    values, or this tree with and without `--render-set`."""
     if side_by_side_cpus(0) is None:
         sys.exit("--concurrent needs two CPUs")
     cfgs, samples = [], []
-    for i, (_, _, composites) in enumerate(sides):
-        c = config(frames, True, composites)
+    for i, (_, _, composites, render) in enumerate(sides):
+        c = config(frames, True, composites, render)
         c["render"]["threads"] = 1
         cfgs.append(tmp / f"cost_concurrent{i}.yaml")
         cfgs[-1].write_text(yaml.safe_dump(c))
         samples.append(sample_count(frames, composites))
-    trees = [tree for _, tree, _ in sides]
+    trees = [side[1] for side in sides]
     per_round = []
     for r in range(rounds):
         order = side_by_side_cpus(r)
@@ -150,18 +158,18 @@ def concurrent(sides: list[tuple[str, Path, int]], tmp: Path, frames: int, round
     return per_round
 
 
-def report_concurrent(sides: list[tuple[str, Path, int]], per_round: list[list[float]]) -> None:
+def report_concurrent(sides: list[tuple], per_round: list[list[float]]) -> None:
     """The ratio of the two sides' CPU-s per sample (geometric mean over rounds, range) and each
     side's CPU-s per sample (geometric mean), as text and `FIGURE` lines."""
     ratios = [a / b for a, b in per_round]
     mean = geometric_mean(ratios)
-    (mine, _, _), (theirs, _, _) = sides
+    mine, theirs = sides[0][0], sides[1][0]
     print(f"{mine} at {mean:.3f}x the CPU-s per sample of {theirs} (geometric mean of {len(ratios)} "
           f"concurrent rounds; range {min(ratios):.3f}-{max(ratios):.3f}x)")  # fmt: skip
     print(f"FIGURE cost_concurrent_ratio {mean:.4f} x ({mine} / {theirs})")
     print(f"FIGURE cost_concurrent_ratio_min {min(ratios):.4f} x")
     print(f"FIGURE cost_concurrent_ratio_max {max(ratios):.4f} x")
-    for i, (label, _, _) in enumerate(sides):
+    for i, label in enumerate(side[0] for side in sides):
         tag = re.sub(r"\W+", "_", label).strip("_")
         side = geometric_mean([r[i] for r in per_round])
         print(f"FIGURE cost_concurrent_{tag}_cpu_s_per_sample {side:.3f} CPU-s (one render thread each)")
@@ -186,11 +194,13 @@ def job_overhead(out: Path) -> tuple[float, int]:
     return fixed, jobs
 
 
-def measure(label: str, tree: Path, tmp: Path, frames: int, color_camera: bool, composites: int = 1) -> dict:
+def measure(
+    label: str, tree: Path, tmp: Path, frames: int, color_camera: bool, composites: int = 1, render=None
+) -> dict:
     """One build's CPU-s per sample (`per_sample`) and the same with 40-frame scenes (`at_40`;
     None for a tree whose render job does not report its own CPU-s)."""
     cfg = tmp / f"cost_{color_camera}_{composites}.yaml"
-    cfg.write_text(yaml.safe_dump(config(frames, color_camera, composites)))
+    cfg.write_text(yaml.safe_dump(config(frames, color_camera, composites, render)))
     out = tmp / f"out_{label}_{color_camera}_{time.monotonic_ns()}"
     wall, cpu = build(tree, cfg, out)
     samples = sample_count(frames, composites)
@@ -224,12 +234,18 @@ def main() -> int:
     p.add_argument("--rounds", type=int, default=2, help="rounds of --concurrent (CPUs swapped each round)")
     p.add_argument("--composites", type=int, nargs="+", default=[1], metavar="N",
                    help="composites_per_render of the builds (several: one build each, in turn)")  # fmt: skip
+    p.add_argument("--render-set", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="render settings of this tree's builds (render.KEY); with --concurrent: this tree's "
+                        "builds with and without them")  # fmt: skip
     a = p.parse_args()
+    render = render_settings(p, a.render_set)
     if min(a.composites) < 1:
         p.error("--composites must be at least 1")
-    if a.concurrent and len(a.composites) != (1 if a.against else 2):
-        p.error("--concurrent compares two builds: --against REV with one --composites value, or two "
-                "--composites values without --against")  # fmt: skip
+    if a.concurrent and len(a.composites) != (1 if a.against or render else 2):
+        p.error("--concurrent compares two builds: --against REV or --render-set with one --composites "
+                "value, or two --composites values")  # fmt: skip
+    if a.concurrent and a.against and render:
+        p.error("--concurrent compares two builds: --against REV or --render-set, not both")
     if a.rounds < 1:
         p.error("--rounds must be at least 1")
     frames = 2 if a.quick else a.frames
@@ -249,16 +265,20 @@ def main() -> int:
             build(tree, warm, tmp / f"warm{i}")
         if a.concurrent:
             if a.against:
-                sides = [(label, tree, a.composites[0]) for label, tree in trees.items()]
+                sides = [(label, tree, a.composites[0], {}) for label, tree in trees.items()]
+            elif render:
+                tag = " ".join(a.render_set)
+                sides = [(tag, ROOT, a.composites[0], render), ("default", ROOT, a.composites[0], {})]
             else:
-                sides = [(f"{n} composite{'s' * (n != 1)} per render", ROOT, n) for n in a.composites]
+                sides = [(f"{n} composite{'s' * (n != 1)} per render", ROOT, n, {}) for n in a.composites]
             report_concurrent(sides, concurrent(sides, tmp, frames, a.rounds))
             return 0
         results = {}
         for n in a.composites:
             for color_camera in colours:
                 for label, tree in trees.items():  # interleaved: this tree, REV, per colour setting
-                    results[label, color_camera, n] = measure(label, tree, tmp, frames, color_camera, n)
+                    mine = render if label == "this tree" else None
+                    results[label, color_camera, n] = measure(label, tree, tmp, frames, color_camera, n, mine)
     for (label, color_camera, n), r in results.items():
         tag = ("" if label == "this tree" else "against_") + ("color_camera" if color_camera else "warped")
         tag += "" if n == 1 else f"_{n}_composites"
@@ -271,6 +291,25 @@ def main() -> int:
             print(f"colour camera {'rendered' if color_camera else 'warped'}, {n} composites per render: "
                   f"this tree at {ratio:.2f}x the CPU-s per sample of {a.against}")  # fmt: skip
     return 0
+
+
+def render_settings(p: argparse.ArgumentParser, pairs: list[str]) -> dict:
+    """`--render-set`'s KEY=VALUE pairs as the render section's settings (values read as YAML)."""
+    out = {}
+    for pair in pairs:
+        key, eq, value = pair.partition("=")
+        if not eq or not key:
+            p.error(f"--render-set: expected KEY=VALUE, got {pair!r}")
+        out[key] = yaml.safe_load(value)
+    sys.path.insert(0, str(ROOT))
+    from generator.config import ConfigError, from_dict
+    from generator.pipeline.config import BuildConfig
+
+    try:  # a bad key or value is refused here, not by the first build's log minutes later
+        from_dict(BuildConfig, config(1, True, 1, out))
+    except ConfigError as e:
+        p.error(f"--render-set: {e}")
+    return out
 
 
 if __name__ == "__main__":
