@@ -102,7 +102,8 @@ class RenderSettings:
 
     arm_subsurface: str = field(default="random_walk", metadata=dict(choices=ARM_SUBSURFACE))
     """The arm's subsurface scattering (`generator.scene.spec.RenderSpec.arm_subsurface`):
-    "burley" renders for about 0.75x the CPU, with the arm's look changed (docs/render.md)."""
+    "burley": about 0.88x the CPU-s per sample end to end, with the arm's look changed
+    (docs/render.md, docs/dataset.md)."""
 
     def __post_init__(self):
         if len(self.resolution) != 2 or not all(16 <= v <= 4096 for v in self.resolution):
