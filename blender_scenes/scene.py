@@ -24,11 +24,11 @@ from generator.scene.spec import PRESETS, SceneSpec, arm_geometry, hand_frames, 
 
 GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")
 CROP_MARGIN_PX = 16
-ARM_SUBSURFACE_METHODS = {"random_walk": "RANDOM_WALK", "burley": "BURLEY"}
-"""`RenderSpec.arm_subsurface` -> the Principled BSDF's `subsurface_method`."""
 """Empty pixels kept around the geometry's projected box in a cropped render (`RenderSpec.crop`):
 the pixel filter reaches 1.5 px, and OpenImageDenoise's result near the edge of its image depends
 on what lies beyond it, so 16 px of empty film keep it as in a full frame (docs/render.md)."""
+ARM_SUBSURFACE_METHODS = {"random_walk": "RANDOM_WALK", "burley": "BURLEY"}
+"""`RenderSpec.arm_subsurface` -> the Principled BSDF's `subsurface_method`."""
 NEAR_M = 0.01
 """The cameras' near clipping distance (m): Cycles draws nothing nearer."""
 
