@@ -53,6 +53,7 @@ import tempfile
 import time
 from pathlib import Path
 from statistics import geometric_mean
+from typing import NamedTuple
 
 import yaml
 from revisions import export, side_by_side_cpus
@@ -127,21 +128,30 @@ def check_build(proc: subprocess.Popen, out: Path) -> None:
         sys.exit(f"build into {out} failed (exit {proc.returncode}):\n{tail}")
 
 
-def concurrent(sides: list[tuple], tmp: Path, frames: int, rounds: int) -> list[list[float]]:
+class Side(NamedTuple):
+    """One of the two builds of `--concurrent`."""
+
+    label: str
+    tree: Path
+    composites: int
+    render: dict
+    """Render settings over the config's (`--render-set`)."""
+
+
+def concurrent(sides: list[Side], tmp: Path, frames: int, rounds: int) -> list[list[float]]:
     """Per round, the CPU-s per sample of two builds run at the same time on one CPU each (swapped
-    every round), colour camera rendered, one render thread: sides are (label, code tree,
-    composites per render, render settings), this tree and REV, this tree at two `--composites`
-    values, or this tree with and without `--render-set`."""
+    every round), colour camera rendered, one render thread: this tree and REV, this tree at two
+    `--composites` values, or this tree with and without `--render-set`."""
     if side_by_side_cpus(0) is None:
         sys.exit("--concurrent needs two CPUs")
     cfgs, samples = [], []
-    for i, (_, _, composites, render) in enumerate(sides):
-        c = config(frames, True, composites, render)
+    for i, side in enumerate(sides):
+        c = config(frames, True, side.composites, side.render)
         c["render"]["threads"] = 1
         cfgs.append(tmp / f"cost_concurrent{i}.yaml")
         cfgs[-1].write_text(yaml.safe_dump(c))
-        samples.append(sample_count(frames, composites))
-    trees = [side[1] for side in sides]
+        samples.append(sample_count(frames, side.composites))
+    trees = [side.tree for side in sides]
     per_round = []
     for r in range(rounds):
         order = side_by_side_cpus(r)
@@ -152,24 +162,25 @@ def concurrent(sides: list[tuple], tmp: Path, frames: int, rounds: int) -> list[
             check_build(proc, out)
         per_round.append(cpu_s)
         raw = [raw_mb(out) / n for out, n in zip(outs, samples)]
-        print(f"round {r}: {sides[0][0]} on CPU {order[0]} {cpu_s[0]:.2f} CPU-s per sample, {sides[1][0]} on "
+        first, second = (side.label for side in sides)
+        print(f"round {r}: {first} on CPU {order[0]} {cpu_s[0]:.2f} CPU-s per sample, {second} on "
               f"CPU {order[1]} {cpu_s[1]:.2f}: {cpu_s[0] / cpu_s[1]:.3f}x; raw layers {raw[0]:.3f} against "
               f"{raw[1]:.3f} MB per sample", flush=True)  # fmt: skip
     return per_round
 
 
-def report_concurrent(sides: list[tuple], per_round: list[list[float]]) -> None:
+def report_concurrent(sides: list[Side], per_round: list[list[float]]) -> None:
     """The ratio of the two sides' CPU-s per sample (geometric mean over rounds, range) and each
     side's CPU-s per sample (geometric mean), as text and `FIGURE` lines."""
     ratios = [a / b for a, b in per_round]
     mean = geometric_mean(ratios)
-    mine, theirs = sides[0][0], sides[1][0]
+    mine, theirs = sides[0].label, sides[1].label
     print(f"{mine} at {mean:.3f}x the CPU-s per sample of {theirs} (geometric mean of {len(ratios)} "
           f"concurrent rounds; range {min(ratios):.3f}-{max(ratios):.3f}x)")  # fmt: skip
     print(f"FIGURE cost_concurrent_ratio {mean:.4f} x ({mine} / {theirs})")
     print(f"FIGURE cost_concurrent_ratio_min {min(ratios):.4f} x")
     print(f"FIGURE cost_concurrent_ratio_max {max(ratios):.4f} x")
-    for i, label in enumerate(side[0] for side in sides):
+    for i, label in enumerate(side.label for side in sides):
         tag = re.sub(r"\W+", "_", label).strip("_")
         side = geometric_mean([r[i] for r in per_round])
         print(f"FIGURE cost_concurrent_{tag}_cpu_s_per_sample {side:.3f} CPU-s (one render thread each)")
@@ -265,12 +276,12 @@ def main() -> int:
             build(tree, warm, tmp / f"warm{i}")
         if a.concurrent:
             if a.against:
-                sides = [(label, tree, a.composites[0], {}) for label, tree in trees.items()]
+                sides = [Side(label, tree, a.composites[0], {}) for label, tree in trees.items()]
             elif render:
                 tag = " ".join(a.render_set)
-                sides = [(tag, ROOT, a.composites[0], render), ("default", ROOT, a.composites[0], {})]
+                sides = [Side(tag, ROOT, a.composites[0], render), Side("default", ROOT, a.composites[0], {})]
             else:
-                sides = [(f"{n} composite{'s' * (n != 1)} per render", ROOT, n, {}) for n in a.composites]
+                sides = [Side(f"{n} composite{'s' * (n != 1)} per render", ROOT, n, {}) for n in a.composites]
             report_concurrent(sides, concurrent(sides, tmp, frames, a.rounds))
             return 0
         results = {}

@@ -27,8 +27,6 @@ CROP_MARGIN_PX = 16
 """Empty pixels kept around the geometry's projected box in a cropped render (`RenderSpec.crop`):
 the pixel filter reaches 1.5 px, and OpenImageDenoise's result near the edge of its image depends
 on what lies beyond it, so 16 px of empty film keep it as in a full frame (docs/render.md)."""
-ARM_SUBSURFACE_METHODS = {"random_walk": "RANDOM_WALK", "burley": "BURLEY"}
-"""`RenderSpec.arm_subsurface` -> the Principled BSDF's `subsurface_method`."""
 NEAR_M = 0.01
 """The cameras' near clipping distance (m): Cycles draws nothing nearer."""
 
@@ -208,7 +206,7 @@ class BuiltScene:
                 h.subsurface_radius_mm,
                 arm_uvs=(self.rig.wrist_uv("dorsal"), self.rig.wrist_uv("palmar")),
                 name="forearm_skin",
-                subsurface_method=ARM_SUBSURFACE_METHODS[spec.render.arm_subsurface],
+                subsurface_method=spec.render.arm_subsurface.upper(),
             )
             arm_skin.pass_index = PART_ARM
             materials.assign(self.forearm, arm_skin)

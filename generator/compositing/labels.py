@@ -67,10 +67,9 @@ def joint_occlusion(
     vs, us = v[js], u[js]
     # the pixels' values as Python scalars in one gather each (21 numpy scalar reads a joint cost
     # more than the labels' arithmetic)
-    looked = zip(js.tolist(), vs.tolist(), us.tolist(), part[vs, us].tolist(), depth[vs, us].tolist(),
-                 mask[vs, us].tolist())  # fmt: skip
-    for j, vj, uj, pc, dc, mc in looked:
-        zj = float(z[j])
+    looked = zip(js.tolist(), vs.tolist(), us.tolist(), z[js].tolist(), part[vs, us].tolist(),
+                 depth[vs, us].tolist(), mask[vs, us].tolist())  # fmt: skip
+    for j, vj, uj, zj, pc, dc, mc in looked:
         lo = zj - _SLACK[j]
         if pc in JOINT_PARTS[j] and dc >= lo:
             codes[j] = VISIBLE

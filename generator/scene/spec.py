@@ -66,7 +66,7 @@ LIGHT_QUALITIES = ("None", "Fast", "Balanced", "High")
 """`denoise_light_quality`'s values: OIDN's qualities, or "None" (the light layers as rendered)."""
 
 ARM_SUBSURFACE = ("random_walk", "burley")
-"""`RenderSpec.arm_subsurface`'s choices."""
+"""`RenderSpec.arm_subsurface`'s choices: Cycles' `subsurface_method` names, in lower case."""
 
 DEPTH_VIEWS = ("shaded", "geometry")
 """`RenderSpec.depth_view`'s choices."""
