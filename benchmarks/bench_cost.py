@@ -152,6 +152,7 @@ def concurrent(sides: list[Side], tmp: Path, frames: int, rounds: int) -> list[l
         cfgs[-1].write_text(yaml.safe_dump(c))
         samples.append(sample_count(frames, side.composites))
     trees = [side.tree for side in sides]
+    first, second = (side.label for side in sides)
     per_round = []
     for r in range(rounds):
         order = side_by_side_cpus(r)
@@ -162,7 +163,6 @@ def concurrent(sides: list[Side], tmp: Path, frames: int, rounds: int) -> list[l
             check_build(proc, out)
         per_round.append(cpu_s)
         raw = [raw_mb(out) / n for out, n in zip(outs, samples)]
-        first, second = (side.label for side in sides)
         print(f"round {r}: {first} on CPU {order[0]} {cpu_s[0]:.2f} CPU-s per sample, {second} on "
               f"CPU {order[1]} {cpu_s[1]:.2f}: {cpu_s[0] / cpu_s[1]:.3f}x; raw layers {raw[0]:.3f} against "
               f"{raw[1]:.3f} MB per sample", flush=True)  # fmt: skip
@@ -180,10 +180,10 @@ def report_concurrent(sides: list[Side], per_round: list[list[float]]) -> None:
     print(f"FIGURE cost_concurrent_ratio {mean:.4f} x ({mine} / {theirs})")
     print(f"FIGURE cost_concurrent_ratio_min {min(ratios):.4f} x")
     print(f"FIGURE cost_concurrent_ratio_max {max(ratios):.4f} x")
-    for i, label in enumerate(side.label for side in sides):
-        tag = re.sub(r"\W+", "_", label).strip("_")
-        side = geometric_mean([r[i] for r in per_round])
-        print(f"FIGURE cost_concurrent_{tag}_cpu_s_per_sample {side:.3f} CPU-s (one render thread each)")
+    for i, side in enumerate(sides):
+        tag = re.sub(r"\W+", "_", side.label).strip("_")
+        cpu = geometric_mean([r[i] for r in per_round])
+        print(f"FIGURE cost_concurrent_{tag}_cpu_s_per_sample {cpu:.3f} CPU-s (one render thread each)")
 
 
 def raw_mb(out: Path) -> float:
