@@ -102,7 +102,7 @@ class RenderSettings:
 
     arm_subsurface: str = field(default="random_walk", metadata=dict(choices=ARM_SUBSURFACE))
     """The arm's subsurface scattering (`generator.scene.spec.RenderSpec.arm_subsurface`):
-    "burley": about 0.88x the CPU-s per sample end to end, with the arm's look changed
+    "burley": about 0.88-0.94x the CPU-s per sample end to end, with the arm's look changed
     (docs/render.md, docs/dataset.md)."""
 
     def __post_init__(self):
